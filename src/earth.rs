@@ -129,6 +129,41 @@ impl GeodeticTrig {
     }
 }
 
+/// A point whose geodetic position was converted exactly, with what converting points
+/// near it needs ([`EarthModel::geodetic_anchor`],
+/// [`EarthModel::ecef_to_geodetic_trig_anchored`]). The integrator keeps one per vehicle
+/// and renews it when the vehicle has moved farther than [`Self::RADIUS_M`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeodeticAnchor {
+    /// The anchor point, ECEF, m.
+    pub pos_ecef_m: Vector3<f64>,
+    /// Its exact geodetic position.
+    pub trig: GeodeticTrig,
+    c_ecef_to_ned: Matrix3<f64>,
+    /// 1 / (M + h), 1 / (N + h), 1 / p (p = (N + h) cos φ, the distance from the polar
+    /// axis), tan φ at the anchor.
+    inv_m: f64,
+    inv_n: f64,
+    inv_p: f64,
+    tan_lat: f64,
+    /// The square of the radius it serves (negative: serves no point).
+    radius2_m2: f64,
+    /// The earth shape it was made on.
+    shape: Shape,
+}
+
+impl GeodeticAnchor {
+    /// How far from the anchor points are converted from it, m.
+    pub const RADIUS_M: f64 = 200.0;
+
+    /// Whether [`EarthModel::ecef_to_geodetic_trig_anchored`] converts `r_ecef_m` from
+    /// this anchor on `earth`.
+    #[inline]
+    pub fn serves(&self, earth: &EarthModel, r_ecef_m: &Vector3<f64>) -> bool {
+        (r_ecef_m - self.pos_ecef_m).norm_squared() <= self.radius2_m2 && earth.shape == self.shape
+    }
+}
+
 /// The DCM from ECEF to NED at a latitude and longitude.
 pub fn c_ecef_to_ned(lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
     let (sin_lat, cos_lat) = lat_rad.sin_cos();
@@ -327,40 +362,95 @@ impl EarthModel {
         }
     }
 
-    /// [`ecef_to_geodetic_trig`](Self::ecef_to_geodetic_trig) for a point near a known
-    /// one (`near`, e.g. the same vehicle at the start of its integration step): one
-    /// fixed-point iteration started from `near`'s latitude instead of Bowring's value.
-    /// The iteration contracts by about e² ≈ 0.0067: for a point within 10 m of `near` (an
-    /// RK4 stage of a vehicle at 1000 m/s with 10 ms steps) the latitude is within 2e-8 rad
-    /// of the exact value and the height, whose formula is stationary in latitude, within
-    /// 1e-8 m, finer than the full conversion's own 1e-6 m — at about half its cost.
-    #[inline]
-    pub fn ecef_to_geodetic_trig_near(
-        &self,
-        r: &Vector3<f64>,
-        near: &GeodeticTrig,
-    ) -> GeodeticTrig {
-        let Shape::Ellipsoid(e) = self.shape else {
-            return self.ecef_to_geodetic_trig(r);
+    /// An anchor at an ECEF point: its exact geodetic position (by
+    /// [`ecef_to_geodetic_trig`](Self::ecef_to_geodetic_trig)) and what
+    /// [`ecef_to_geodetic_trig_anchored`](Self::ecef_to_geodetic_trig_anchored) needs to
+    /// convert points near it without square roots or divisions.
+    pub fn geodetic_anchor(&self, r_ecef_m: &Vector3<f64>) -> GeodeticAnchor {
+        let trig = self.ecef_to_geodetic_trig(r_ecef_m);
+        // Radii of curvature in the meridian (M) and the prime vertical (N).
+        let (m, n) = match self.shape {
+            Shape::Ellipsoid(e) => {
+                let w2 = 1.0 - e.e2 * trig.sin_lat * trig.sin_lat;
+                let n = e.a_m / w2.sqrt();
+                (n * (1.0 - e.e2) / w2, n)
+            }
+            Shape::Sphere { radius_m } => (radius_m, radius_m),
         };
-        let p = (r.x * r.x + r.y * r.y).sqrt();
-        if p < 1e-9 * e.a_m || near.cos_lat < 1e-6 {
-            return self.ecef_to_geodetic_trig(r);
+        let inv_m = 1.0 / (m + trig.alt_m);
+        let inv_n = 1.0 / (n + trig.alt_m);
+        // Distance from the polar axis: near the poles the longitude's series would need
+        // more terms, so within 1000 anchor radii of the axis (about 1.8° of latitude)
+        // there is no anchored conversion.
+        let p_m = (n + trig.alt_m) * trig.cos_lat;
+        let usable = p_m > 1000.0 * GeodeticAnchor::RADIUS_M;
+        GeodeticAnchor {
+            pos_ecef_m: *r_ecef_m,
+            trig,
+            c_ecef_to_ned: trig.c_ecef_to_ned(),
+            inv_m,
+            inv_n,
+            inv_p: if usable { 1.0 / p_m } else { 0.0 },
+            tan_lat: if usable {
+                trig.sin_lat / trig.cos_lat
+            } else {
+                0.0
+            },
+            radius2_m2: if usable {
+                GeodeticAnchor::RADIUS_M * GeodeticAnchor::RADIUS_M
+            } else {
+                -1.0
+            },
+            shape: self.shape,
         }
-        let z = r.z;
-        let s0 = near.sin_lat;
-        let n = e.a_m / (1.0 - e.e2 * s0 * s0).sqrt();
-        let t = (z + e.e2 * n * s0) / p;
-        let cf = 1.0 / (1.0 + t * t).sqrt();
-        let sf = t * cf;
-        let w = (1.0 - e.e2 * sf * sf).sqrt();
-        GeodeticTrig {
-            sin_lat: sf,
-            cos_lat: cf,
-            sin_lon: r.y / p,
-            cos_lon: r.x / p,
-            alt_m: p * cf + z * sf - e.a_m * w,
+    }
+
+    /// The geodetic position of a point within [`GeodeticAnchor::RADIUS_M`] of `anchor`,
+    /// from its north, east and down offsets `(n, e, d)` in the anchor's NED frame, to
+    /// third order in offset / earth radius:
+    ///
+    /// ```text
+    /// Δφ = n/(M+h) · (1 + d/(M+h)) − tan φ · e² / (2 (M+h)(N+h))
+    /// Δλ = atan(e / (p − n sin φ − d cos φ))            (exact; by its series)
+    /// Δh = −d + n²/(2(M+h)) · (1 + d/(M+h)) + e²/(2(N+h)) · (1 + d/(N+h))
+    /// ```
+    ///
+    /// (M, N: the radii of curvature at the anchor, p = (N+h) cos φ its distance from the
+    /// polar axis). The neglected terms are of order `e²·(D/R)²` and `(D/R)³`: within
+    /// 200 m, 1e-11 in the sines and cosines and 1e-8 m in height, finer than the exact
+    /// conversion's own 1e-6 m (see the tests). `None` when the point is farther than the
+    /// anchor's radius, the anchor is within 1.8° of a pole, or the earth model is not the
+    /// anchor's: the caller then converts exactly.
+    #[inline(always)]
+    pub fn ecef_to_geodetic_trig_anchored(
+        &self,
+        r_ecef_m: &Vector3<f64>,
+        anchor: &GeodeticAnchor,
+    ) -> Option<GeodeticTrig> {
+        if !anchor.serves(self, r_ecef_m) {
+            return None;
         }
+        let dr = r_ecef_m - anchor.pos_ecef_m;
+        let ned = anchor.c_ecef_to_ned * dr;
+        let (n, e, d) = (ned.x, ned.y, ned.z);
+        let (im, inn) = (anchor.inv_m, anchor.inv_n);
+        let dlat = n * im * (1.0 + d * im) - 0.5 * anchor.tan_lat * e * e * im * inn;
+        // e / (p − n sin φ − d cos φ) = g0 / (1 − q), to q³; then atan to g³.
+        let t = &anchor.trig;
+        let q = (n * t.sin_lat + d * t.cos_lat) * anchor.inv_p;
+        let g = e * anchor.inv_p * (1.0 + q * (1.0 + q));
+        let dlon = g * (1.0 - g * g / 3.0);
+        let dalt = -d + 0.5 * n * n * im * (1.0 + d * im) + 0.5 * e * e * inn * (1.0 + d * inn);
+        // sin and cos of the angle sums; |Δ| < 4e-5 rad, so the series stop at Δ³.
+        let (sd, cd) = (dlat * (1.0 - dlat * dlat / 6.0), 1.0 - 0.5 * dlat * dlat);
+        let (sl, cl) = (dlon * (1.0 - dlon * dlon / 6.0), 1.0 - 0.5 * dlon * dlon);
+        Some(GeodeticTrig {
+            sin_lat: t.sin_lat * cd + t.cos_lat * sd,
+            cos_lat: t.cos_lat * cd - t.sin_lat * sd,
+            sin_lon: t.sin_lon * cl + t.cos_lon * sl,
+            cos_lon: t.cos_lon * cl - t.sin_lon * sl,
+            alt_m: t.alt_m + dalt,
+        })
     }
 
     /// Gravitational acceleration at an ECEF point, ECEF axes, m/s².
@@ -440,26 +530,68 @@ mod tests {
         assert!(worst_deg < 1e-11, "worst angle error {worst_deg} deg");
     }
 
+    /// Anchored conversion vs the exact one for points up to the anchor's radius away,
+    /// in every direction, from pole to pole (outside 1.8° of the poles, where the
+    /// anchor declines) and from -1 km to 100 km, on the ellipsoid and the sphere.
     #[test]
-    fn conversion_near_a_known_point_is_as_exact() {
-        let e = EarthModel::wgs84();
-        for (lat, alt) in [(0.0, 0.0), (36.0, 3000.0), (-60.0, 10_000.0), (89.0, 100.0)] {
-            let g = Geodetic::from_deg(lat, -75.0, alt);
-            let r0 = e.geodetic_to_ecef(&g);
-            let near = e.ecef_to_geodetic_trig(&r0);
-            // A point 10 m away (an RK4 stage at 1000 m/s and 10 ms steps).
-            let r = r0 + Vector3::new(6.0, -5.0, 6.0);
-            let exact = e.ecef_to_geodetic_trig(&r);
-            let fast = e.ecef_to_geodetic_trig_near(&r, &near);
+    fn anchored_conversion_matches_the_exact_one() {
+        let (mut worst_alt_m, mut worst_trig): (f64, f64) = (0.0, 0.0);
+        for e in [
+            EarthModel::wgs84(),
+            EarthModel::sphere(NESC_SPHERE_RADIUS_M, true),
+        ] {
+            for lat in [
+                -89.9, -88.0, -60.0, -30.0, 0.0, 0.5, 36.0, 60.0, 85.0, 88.0, 89.9,
+            ] {
+                for alt in [-1000.0, 0.0, 3000.0, 12_000.0, 100_000.0] {
+                    let r0 = e.geodetic_to_ecef(&Geodetic::from_deg(lat, -75.0, alt));
+                    let anchor = e.geodetic_anchor(&r0);
+                    if f64::abs(lat) > 88.3 {
+                        // Within 1.8° of a pole the anchor serves no point.
+                        assert!(e.ecef_to_geodetic_trig_anchored(&r0, &anchor).is_none());
+                        continue;
+                    }
+                    for k in 0..26 {
+                        // The 26 neighbours of a cube, scaled to the anchor's radius.
+                        let k = if k >= 13 { k + 1 } else { k };
+                        let dir = Vector3::new(
+                            (k % 3) as f64 - 1.0,
+                            ((k / 3) % 3) as f64 - 1.0,
+                            (k / 9) as f64 - 1.0,
+                        )
+                        .normalize();
+                        for dist in [0.3, 10.0, GeodeticAnchor::RADIUS_M * 0.999] {
+                            let r = r0 + dir * dist;
+                            let exact = e.ecef_to_geodetic_trig(&r);
+                            let fast = e.ecef_to_geodetic_trig_anchored(&r, &anchor).unwrap();
+                            worst_alt_m = worst_alt_m.max((fast.alt_m - exact.alt_m).abs());
+                            for (a, b) in [
+                                (fast.sin_lat, exact.sin_lat),
+                                (fast.cos_lat, exact.cos_lat),
+                                (fast.sin_lon, exact.sin_lon),
+                                (fast.cos_lon, exact.cos_lon),
+                            ] {
+                                worst_trig = worst_trig.max((a - b).abs());
+                            }
+                        }
+                    }
+                    // Beyond the radius the anchor declines.
+                    let far = r0 + Vector3::new(0.0, 0.0, GeodeticAnchor::RADIUS_M * 1.01);
+                    assert!(e.ecef_to_geodetic_trig_anchored(&far, &anchor).is_none());
+                }
+            }
+            // An anchor on another earth model declines.
+            let r0 = e.geodetic_to_ecef(&Geodetic::from_deg(10.0, 0.0, 0.0));
+            let other = EarthModel::sphere(6.0e6, false);
             assert!(
-                (fast.alt_m - exact.alt_m).abs() < 1e-8,
-                "{lat}: {} vs {}",
-                fast.alt_m,
-                exact.alt_m
+                other
+                    .ecef_to_geodetic_trig_anchored(&r0, &e.geodetic_anchor(&r0))
+                    .is_none()
             );
-            assert!((fast.sin_lat - exact.sin_lat).abs() < 2e-8);
-            assert!((fast.cos_lat - exact.cos_lat).abs() < 2e-8);
         }
+        println!("worst: alt {worst_alt_m:e} m, sin/cos {worst_trig:e}");
+        assert!(worst_alt_m < 2e-8, "worst altitude error {worst_alt_m} m");
+        assert!(worst_trig < 1e-11, "worst sin/cos error {worst_trig}");
     }
 
     #[test]

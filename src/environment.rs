@@ -10,7 +10,7 @@ pub mod atmosphere;
 pub mod turbulence;
 pub mod wind;
 
-pub use atmosphere::{AirState, Us1976};
+pub use atmosphere::{AirState, AtmosphereAnchor, Us1976};
 pub use turbulence::{DiscreteGust, Dryden, Gust, Severity};
 pub use wind::WindField;
 
@@ -32,6 +32,23 @@ pub struct AirSample {
 pub trait Environment {
     /// The air at a position and simulation time.
     fn air_at(&self, pos: &GeodeticTrig, t_s: f64) -> AirSample;
+
+    /// An anchor for [`air_near`](Self::air_near) at a geometric altitude, if this
+    /// environment's atmosphere has a cheaper evaluation near a known point (the step
+    /// makes one per vehicle and renews it as the vehicle moves). Default: none.
+    fn atmosphere_anchor(&self, alt_m: f64) -> Option<AtmosphereAnchor> {
+        let _ = alt_m;
+        None
+    }
+
+    /// [`air_at`](Self::air_at) given an anchor from
+    /// [`atmosphere_anchor`](Self::atmosphere_anchor): the same air to rounding, at less
+    /// cost. Default: `air_at`.
+    #[inline]
+    fn air_near(&self, pos: &GeodeticTrig, t_s: f64, anchor: &AtmosphereAnchor) -> AirSample {
+        let _ = anchor;
+        self.air_at(pos, t_s)
+    }
 }
 
 /// The built-in environment: US 1976 standard atmosphere (with optional offsets) and a
@@ -52,6 +69,18 @@ impl Environment for StandardEnvironment {
             wind_ned_mps: self.wind.wind_ned_mps(pos.alt_m),
         }
     }
+
+    fn atmosphere_anchor(&self, alt_m: f64) -> Option<AtmosphereAnchor> {
+        Some(self.atmosphere.anchor(alt_m))
+    }
+
+    #[inline]
+    fn air_near(&self, pos: &GeodeticTrig, _t_s: f64, anchor: &AtmosphereAnchor) -> AirSample {
+        AirSample {
+            air: self.atmosphere.at_geometric_near(pos.alt_m, anchor),
+            wind_ned_mps: self.wind.wind_ned_mps(pos.alt_m),
+        }
+    }
 }
 
 /// Air supplied from outside (an atmosphere federate's sample for this aircraft).
@@ -63,6 +92,42 @@ pub struct ExternalAir {
     pub wind_ned_mps: Vector3<f64>,
     /// Geometric altitude the sample was computed for, m.
     pub alt_m: f64,
+    /// The built-in atmosphere at `alt_m` (what the sample is scaled against).
+    pub builtin_at_alt: AirState,
+}
+
+impl ExternalAir {
+    /// A sample for `alt_m`, with the built-in atmosphere's air there.
+    pub fn new(air: AirState, wind_ned_mps: Vector3<f64>, alt_m: f64, builtin: &Us1976) -> Self {
+        Self {
+            air,
+            wind_ned_mps,
+            alt_m,
+            builtin_at_alt: builtin.at_geometric(alt_m),
+        }
+    }
+
+    /// The sample carried to the altitude where the built-in atmosphere gives `here`.
+    #[inline]
+    fn carried_to(&self, here: &AirState) -> AirSample {
+        let there = &self.builtin_at_alt;
+        let kp = here.pressure_pa / there.pressure_pa;
+        let dt = here.temperature_k - there.temperature_k;
+        let t = self.air.temperature_k + dt;
+        let p = self.air.pressure_pa * kp;
+        let rho = self.air.density_kgm3 * kp * self.air.temperature_k / t;
+        AirSample {
+            air: AirState {
+                temperature_k: t,
+                pressure_pa: p,
+                density_kgm3: rho,
+                speed_of_sound_mps: self.air.speed_of_sound_mps
+                    * (t / self.air.temperature_k).sqrt(),
+                viscosity_pas: self.air.viscosity_pas,
+            },
+            wind_ned_mps: self.wind_ned_mps,
+        }
+    }
 }
 
 /// The environment of a federated aircraft: the built-in standard environment, or the
@@ -87,26 +152,19 @@ impl Environment for FederateEnvironment {
     fn air_at(&self, pos: &GeodeticTrig, t_s: f64) -> AirSample {
         match &self.external {
             None => self.builtin.air_at(pos, t_s),
-            Some(x) => {
-                let here = self.builtin.atmosphere.at_geometric(pos.alt_m);
-                let there = self.builtin.atmosphere.at_geometric(x.alt_m);
-                let kp = here.pressure_pa / there.pressure_pa;
-                let dt = here.temperature_k - there.temperature_k;
-                let t = x.air.temperature_k + dt;
-                let p = x.air.pressure_pa * kp;
-                let rho = x.air.density_kgm3 * kp * x.air.temperature_k / t;
-                AirSample {
-                    air: AirState {
-                        temperature_k: t,
-                        pressure_pa: p,
-                        density_kgm3: rho,
-                        speed_of_sound_mps: x.air.speed_of_sound_mps
-                            * (t / x.air.temperature_k).sqrt(),
-                        viscosity_pas: x.air.viscosity_pas,
-                    },
-                    wind_ned_mps: x.wind_ned_mps,
-                }
-            }
+            Some(x) => x.carried_to(&self.builtin.atmosphere.at_geometric(pos.alt_m)),
+        }
+    }
+
+    fn atmosphere_anchor(&self, alt_m: f64) -> Option<AtmosphereAnchor> {
+        self.builtin.atmosphere_anchor(alt_m)
+    }
+
+    #[inline]
+    fn air_near(&self, pos: &GeodeticTrig, t_s: f64, anchor: &AtmosphereAnchor) -> AirSample {
+        match &self.external {
+            None => self.builtin.air_near(pos, t_s, anchor),
+            Some(x) => x.carried_to(&self.builtin.atmosphere.at_geometric_near(pos.alt_m, anchor)),
         }
     }
 }

@@ -25,6 +25,9 @@
 //!
 //! The integrator's stages use the same function as the outputs, compiled without the
 //! diagnostics nobody reads inside a step (`FULL = false`): one code path, two builds.
+//! They also start stages 2 and 3 from an [`Anchor`] (exact conversions at a point within
+//! 200 m), which replaces the square roots, divisions, logarithm and exponential of the
+//! exact position and atmosphere by series that agree with them to rounding.
 
 use crate::aero::kinematics as kin;
 use crate::aero::{AeroCoefficients, AeroVar, AeroVars, ForceAxes};
@@ -32,7 +35,8 @@ use crate::aircraft::{AeroModel, Controls, Propulsion, Scratch, VehicleModel};
 use crate::dynamics::{
     Integrator, OdeState, RigidBodyDerivative, RigidBodyState, rigid_body_derivative,
 };
-use crate::earth::{EarthModel, Geodetic, GeodeticTrig};
+use crate::earth::{EarthModel, Geodetic, GeodeticAnchor, GeodeticTrig};
+use crate::environment::AtmosphereAnchor;
 use crate::environment::{AirSample, Environment};
 use crate::math::{Euler, Quat, dcm_to_euler};
 use nalgebra::{Matrix3, Vector3};
@@ -283,6 +287,33 @@ pub struct StepInputs {
     pub gust: crate::environment::turbulence::Gust,
 }
 
+/// Exact conversions at one point that the step's evaluations near it start from: the
+/// geodetic position ([`GeodeticAnchor`]) and the atmosphere ([`AtmosphereAnchor`]).
+/// Evaluations within [`GeodeticAnchor::RADIUS_M`] of it convert positions by series
+/// (no square root or division) and carry the atmosphere by series (no logarithm or
+/// exponential); both agree with the exact conversions to far below the check cases'
+/// tolerances (1e-8 m, 1e-11 in sines and cosines, 1e-14 relative in the air: see the
+/// tests of [`crate::earth`] and [`crate::environment::atmosphere`]). A
+/// [`Simulation`] keeps one and renews it when the vehicle has moved farther.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    /// The position.
+    pub geodetic: GeodeticAnchor,
+    /// The atmosphere at its height, when the environment has an anchored evaluation.
+    pub atmosphere: Option<AtmosphereAnchor>,
+}
+
+impl Anchor {
+    /// An anchor at an ECEF point.
+    pub fn new<E: Environment>(earth: &EarthModel, env: &E, r_ecef_m: &Vector3<f64>) -> Self {
+        let geodetic = earth.geodetic_anchor(r_ecef_m);
+        Self {
+            atmosphere: env.atmosphere_anchor(geodetic.trig.alt_m),
+            geodetic,
+        }
+    }
+}
+
 /// One derivative evaluation of a vehicle at a state, with every diagnostic output
 /// (the stages of the module docs).
 #[inline]
@@ -298,9 +329,9 @@ pub fn evaluate<E: Environment>(
     evaluate_impl::<E, true>(model, cfg, env, inputs, t_s, state, None, scratch)
 }
 
-/// The state derivative only (what the integrator's stages need). `near`: the geodetic
-/// position of a nearby state (the step's start), which makes the position stage cheaper
-/// without losing accuracy ([`EarthModel::ecef_to_geodetic_trig_near`]).
+/// The state derivative only (what the integrator's stages need). `anchor`: exact
+/// conversions at a nearby point, which make the position and atmosphere stages cheaper
+/// without losing accuracy ([`Anchor`]).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn derivative<E: Environment>(
@@ -310,10 +341,10 @@ pub fn derivative<E: Environment>(
     inputs: &StepInputs,
     t_s: f64,
     state: &VehicleState,
-    near: Option<&GeodeticTrig>,
+    anchor: Option<&Anchor>,
     scratch: &mut Scratch,
 ) -> (VehicleDerivative, GeodeticTrig, f64) {
-    let e = evaluate_impl::<E, false>(model, cfg, env, inputs, t_s, state, near, scratch);
+    let e = evaluate_impl::<E, false>(model, cfg, env, inputs, t_s, state, anchor, scratch);
     (e.derivative, e.pos, e.tas_mps)
 }
 
@@ -326,7 +357,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     inputs: &StepInputs,
     t_s: f64,
     state: &VehicleState,
-    near: Option<&GeodeticTrig>,
+    anchor: Option<&Anchor>,
     scratch: &mut Scratch,
 ) -> Evaluation {
     let controls = &inputs.controls;
@@ -334,13 +365,18 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     // 1. Attitude.
     let c_ecef_to_body = body.q_ecef_to_body.to_dcm();
     // 2. Position and local frame.
-    let pos = match near {
-        Some(n) => cfg.earth.ecef_to_geodetic_trig_near(&body.pos_ecef_m, n),
-        None => cfg.earth.ecef_to_geodetic_trig(&body.pos_ecef_m),
-    };
+    let pos = anchor
+        .and_then(|a| {
+            cfg.earth
+                .ecef_to_geodetic_trig_anchored(&body.pos_ecef_m, &a.geodetic)
+        })
+        .unwrap_or_else(|| cfg.earth.ecef_to_geodetic_trig(&body.pos_ecef_m));
     let c_ecef_to_ned = pos.c_ecef_to_ned();
     // 3. Environment.
-    let air = env.air_at(&pos, t_s);
+    let air = match anchor.and_then(|a| a.atmosphere.as_ref()) {
+        Some(a) => env.air_near(&pos, t_s, a),
+        None => env.air_at(&pos, t_s),
+    };
     // 4. Air-relative kinematics.
     let v_body_mps = c_ecef_to_body * body.v_ecef_mps;
     let wind = &air.wind_ned_mps;
@@ -725,6 +761,8 @@ pub struct Simulation<E: Environment> {
     pub gust: crate::environment::turbulence::Gust,
     /// Airspeed and height above the terrain at the last step's start, for the turbulence.
     last_tas_alt: (f64, f64),
+    /// Where the last steps' evaluations were anchored ([`Anchor`]).
+    anchor: Option<Anchor>,
     scratch: Scratch,
     steps: u64,
 }
@@ -748,6 +786,7 @@ impl<E: Environment> Simulation<E> {
             turbulence: None,
             gust: Default::default(),
             last_tas_alt: (0.0, 0.0),
+            anchor: None,
             scratch,
             steps: 0,
         }
@@ -821,12 +860,17 @@ impl<E: Environment> Simulation<E> {
         }
         let inputs = self.inputs();
         let (model, cfg, env) = (&self.model, &self.config, &self.environment);
+        // Every stage converts its position from the anchor; a new one is made when the
+        // step starts out of its reach (or on another earth model).
+        let r0 = &self.state.body.pos_ecef_m;
+        let anchor = match self.anchor {
+            Some(a) if a.geodetic.serves(&cfg.earth, r0) => a,
+            _ => *self.anchor.insert(Anchor::new(&cfg.earth, env, r0)),
+        };
         let scratch = &mut self.scratch;
-        // The first stage converts the position exactly; the others start from it.
         let mut start: Option<(GeodeticTrig, f64)> = None;
         let (next, k1) = cfg.integrator.step(&self.state, t0, cfg.dt_s, |_, t, x| {
-            let near = start.as_ref().map(|s| &s.0);
-            let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, near, scratch);
+            let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, Some(&anchor), scratch);
             start.get_or_insert((pos, tas));
             Ok::<_, StepError>(d)
         })?;

@@ -183,8 +183,10 @@ impl FlowTrig {
 #[inline]
 pub fn flow_trig(v_air_body_mps: &Vector3<f64>) -> FlowTrig {
     let (u, v, w) = (v_air_body_mps.x, v_air_body_mps.y, v_air_body_mps.z);
-    let uw = (u * u + w * w).sqrt();
-    let vt = (uw * uw + v * v).sqrt();
+    // Both roots from the components, side by side rather than one after the other.
+    let uw2 = u * u + w * w;
+    let uw = uw2.sqrt();
+    let vt = (uw2 + v * v).sqrt();
     if vt < MIN_AIRSPEED_MPS {
         return FlowTrig {
             tas_mps: vt,

@@ -124,11 +124,7 @@ impl Us1976 {
     pub fn at_geometric(&self, alt_m: f64) -> AirState {
         let z = alt_m.clamp(MIN_ALT_M, MAX_ALT_M);
         let h = Self::geopotential_m(z);
-        // Find the layer: h is at most 84.852 km.
-        let mut i = 0;
-        while i < 6 && h >= LAYER_H_M[i + 1] {
-            i += 1;
-        }
+        let i = layer_of(h);
         let l = LAYER_LAPSE_K_PER_M[i];
         let tb = self.base_t_k[i];
         let dh = h - LAYER_H_M[i];
@@ -140,8 +136,16 @@ impl Us1976 {
             // the cost of the general `powf`.
             self.base_p_pa[i] * ((G0 * M0 / (R_STAR * l)) * (tb / tm).ln()).exp()
         };
+        self.state(z, tm, p_std)
+    }
+
+    /// The air from the standard day's molecular-scale temperature and pressure at a
+    /// geometric altitude: the day's offsets, kinetic temperature, density, speed of
+    /// sound and viscosity.
+    #[inline(always)]
+    fn state(&self, z: f64, tm_std: f64, p_std: f64) -> AirState {
         let p = p_std * (self.sea_level_pressure_pa / P0_PA);
-        let tm = tm + self.temperature_offset_k;
+        let tm = tm_std + self.temperature_offset_k;
         // Kinetic temperature differs from molecular-scale temperature above 80 km.
         let t = if z > 80_000.0 {
             let x = (z - 80_000.0) / 500.0;
@@ -156,9 +160,143 @@ impl Us1976 {
             pressure_pa: p,
             density_kgm3: p / (R_AIR * tm),
             speed_of_sound_mps: (GAMMA * R_AIR * tm).sqrt(),
-            viscosity_pas: SUTHERLAND_BETA * t * t.sqrt() / (t + SUTHERLAND_S_K),
+            viscosity_pas: sutherland_viscosity_pas(t),
         }
     }
+
+    /// The air at a geometric altitude, exactly, with what
+    /// [`at_geometric_near`](Self::at_geometric_near) needs to evaluate altitudes near it.
+    pub fn anchor(&self, alt_m: f64) -> AtmosphereAnchor {
+        let z = alt_m.clamp(MIN_ALT_M, MAX_ALT_M);
+        let h = Self::geopotential_m(z);
+        let i = layer_of(h);
+        let l = LAYER_LAPSE_K_PER_M[i];
+        let tb = self.base_t_k[i];
+        let tm_std = tb + l * (h - LAYER_H_M[i]);
+        let air = self.at_geometric(z);
+        let p_std = air.pressure_pa / (self.sea_level_pressure_pa / P0_PA);
+        // p/p0 = (1 + u)^α with u = L·Δh/Tm0 and α = -g0·M0/(R*·L) in a gradient layer,
+        // e^u with u = -g0·M0·Δh/(R*·Tm0) in an isothermal one: both as the nested
+        // series 1 + c1·u·(1 + c2·u·(1 + ...)).
+        let du_dh = if l == 0.0 {
+            -G0 * M0 / (R_STAR * tm_std)
+        } else {
+            l / tm_std
+        };
+        // The series' coefficients b_j of u^j: b_0 = 1, b_j = b_(j-1) · c_j with
+        // c_j = 1/j (exponential) or (α - j + 1)/j (binomial).
+        let alpha = -G0 * M0 / (R_STAR * l);
+        let mut coef = [1.0; ANCHOR_DEGREE + 1];
+        for j in 1..=ANCHOR_DEGREE {
+            let jf = j as f64;
+            let c = if l == 0.0 {
+                1.0 / jf
+            } else {
+                (alpha - jf + 1.0) / jf
+            };
+            coef[j] = coef[j - 1] * c;
+        }
+        // Served: the same layer, within ANCHOR_DZ_M, below the molecular-weight
+        // region and inside the modelled range (no clamping).
+        let serves = (MIN_ALT_M..=80_000.0).contains(&alt_m);
+        AtmosphereAnchor {
+            alt_m,
+            air,
+            h_m: h,
+            layer: i,
+            h_lo_m: if i == 0 {
+                f64::NEG_INFINITY
+            } else {
+                LAYER_H_M[i]
+            },
+            h_hi_m: if i == 6 {
+                f64::INFINITY
+            } else {
+                LAYER_H_M[i + 1]
+            },
+            p_std_pa: p_std,
+            du_dh,
+            coef,
+            max_dz_m: if serves { ANCHOR_DZ_M } else { -1.0 },
+            temperature_offset_k: self.temperature_offset_k,
+            sea_level_pressure_pa: self.sea_level_pressure_pa,
+        }
+    }
+
+    /// The air at a geometric altitude near an [`anchor`](Self::anchor) made by this
+    /// atmosphere: the same state as [`at_geometric`](Self::at_geometric) (within 1e-14
+    /// relative, its own rounding: see the tests) without its logarithm and exponential.
+    /// The pressure is carried from the anchor by its series, which converge to rounding
+    /// within [`ANCHOR_DZ_M`] in every layer. Falls back to the exact evaluation farther away,
+    /// in another layer, above 80 km, or for an anchor of another day.
+    #[inline]
+    pub fn at_geometric_near(&self, alt_m: f64, a: &AtmosphereAnchor) -> AirState {
+        let h = Self::geopotential_m(alt_m);
+        if !((alt_m - a.alt_m).abs() <= a.max_dz_m
+            && h >= a.h_lo_m
+            && h < a.h_hi_m
+            && self.temperature_offset_k == a.temperature_offset_k
+            && self.sea_level_pressure_pa == a.sea_level_pressure_pa
+            && (MIN_ALT_M..=80_000.0).contains(&alt_m))
+        {
+            return self.at_geometric(alt_m);
+        }
+        let i = a.layer;
+        let tm = self.base_t_k[i] + LAYER_LAPSE_K_PER_M[i] * (h - LAYER_H_M[i]);
+        let u = a.du_dh * (h - a.h_m);
+        // Estrin's scheme: the degree-8 polynomial in four levels of multiply-adds
+        // instead of eight dependent ones.
+        let b = &a.coef;
+        let (u2, u4) = (u * u, u * u * (u * u));
+        let low = (b[0] + b[1] * u) + (b[2] + b[3] * u) * u2;
+        let high = (b[4] + b[5] * u) + (b[6] + b[7] * u) * u2;
+        let ratio = low + (high + b[8] * u4) * u4;
+        self.state(alt_m, tm, a.p_std_pa * ratio)
+    }
+}
+
+/// Degree of the anchored pressure series. Within [`ANCHOR_DZ_M`] |α·u| and |u| stay
+/// below 0.04 in every layer, so the first neglected term is below (0.04)⁹/9! ≈ 7e-19 of
+/// the value.
+const ANCHOR_DEGREE: usize = 8;
+/// How far from its anchor an altitude is carried by the series, m.
+pub const ANCHOR_DZ_M: f64 = 250.0;
+
+/// The layer (0..=6) of a geopotential altitude.
+#[inline(always)]
+fn layer_of(h: f64) -> usize {
+    let mut i = 0;
+    while i < 6 && h >= LAYER_H_M[i + 1] {
+        i += 1;
+    }
+    i
+}
+
+/// Sutherland's law (the standard's eq. 51): dynamic viscosity at a kinetic temperature.
+#[inline]
+pub fn sutherland_viscosity_pas(t_k: f64) -> f64 {
+    SUTHERLAND_BETA * t_k * t_k.sqrt() / (t_k + SUTHERLAND_S_K)
+}
+
+/// The atmosphere evaluated exactly at one altitude, with the coefficients that carry
+/// its pressure to nearby altitudes ([`Us1976::anchor`], [`Us1976::at_geometric_near`]).
+/// The integrator keeps one per vehicle, beside its [`crate::earth::GeodeticAnchor`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AtmosphereAnchor {
+    /// Geometric altitude of the anchor, m.
+    pub alt_m: f64,
+    /// The air there.
+    pub air: AirState,
+    h_m: f64,
+    layer: usize,
+    h_lo_m: f64,
+    h_hi_m: f64,
+    p_std_pa: f64,
+    du_dh: f64,
+    coef: [f64; ANCHOR_DEGREE + 1],
+    max_dz_m: f64,
+    temperature_offset_k: f64,
+    sea_level_pressure_pa: f64,
 }
 
 #[cfg(test)]
@@ -241,5 +379,45 @@ mod tests {
         assert!((hot.temperature_k - 303.15).abs() < 1e-9);
         assert!((hot.pressure_pa - 102_000.0).abs() < 1e-9);
         assert!((hot.density_kgm3 - 102_000.0 / (R_AIR * 303.15)).abs() < 1e-12);
+    }
+
+    /// The anchored evaluation against the exact one in every layer, at every distance
+    /// it serves, on a standard and a non-standard day.
+    #[test]
+    fn anchored_evaluation_matches_the_exact_one() {
+        let mut worst: f64 = 0.0;
+        for atm in [Us1976::standard(), Us1976::with_offsets(-20.0, 99_000.0)] {
+            let mut z0 = -4_900.0;
+            while z0 < 80_000.0 {
+                let a = atm.anchor(z0);
+                assert_eq!(a.air, atm.at_geometric(z0));
+                for k in -50..=50 {
+                    let z = z0 + ANCHOR_DZ_M * f64::from(k) / 50.0;
+                    let near = atm.at_geometric_near(z, &a);
+                    let exact = atm.at_geometric(z);
+                    for (x, y) in [
+                        (near.pressure_pa, exact.pressure_pa),
+                        (near.density_kgm3, exact.density_kgm3),
+                        (near.temperature_k, exact.temperature_k),
+                        (near.speed_of_sound_mps, exact.speed_of_sound_mps),
+                        (near.viscosity_pas, exact.viscosity_pas),
+                    ] {
+                        worst = worst.max(((x - y) / y).abs());
+                    }
+                }
+                z0 += 317.0;
+            }
+            // An anchor of another day is not used.
+            let other = Us1976::with_offsets(10.0, P0_PA).anchor(1000.0);
+            assert_eq!(
+                atm.at_geometric_near(1000.0, &other),
+                atm.at_geometric(1000.0)
+            );
+        }
+        // The exact evaluation itself is within 5.4e-15 of 40-digit arithmetic here
+        // (exp(k·ln x) with k up to 34 in the 20-32 km layer), the anchored one within
+        // 4.2e-15: they differ by up to 7.1e-15.
+        println!("worst relative difference {worst:e}");
+        assert!(worst < 1e-14, "worst relative difference {worst}");
     }
 }

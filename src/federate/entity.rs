@@ -24,8 +24,9 @@ use crate::aero::kinematics::calibrated_airspeed;
 use crate::aircraft::{Controls, MAX_ENGINES, VehicleModel};
 use crate::autopilot::{Autopilot, AutopilotGains, Measurements, Modes};
 use crate::earth::Geodetic;
+use crate::environment::atmosphere::sutherland_viscosity_pas;
 use crate::environment::turbulence::Severity;
-use crate::environment::{AirState, ExternalAir, FederateEnvironment, StandardEnvironment};
+use crate::environment::{AirState, ExternalAir, FederateEnvironment};
 use crate::federation::dead_reckoning::{EntityPublisher, PublishPolicy, PublishReason};
 use crate::federation::mapping::{
     EngineOutput, EntityAppearance, EntityIdentity, EntityKinematics, FlightDataInputs,
@@ -405,23 +406,24 @@ impl AircraftEntity {
             .as_ref()
             .filter(|(_, t)| (now_ns - t) as f64 * 1e-9 <= self.config.atmosphere_timeout_s)
             .map(|(s, _)| s);
-        let external = fresh.map(|s| ExternalAir {
-            air: AirState {
-                temperature_k: f64::from(s.temperature_k),
+        let alt_m = self.last_eval.pos.alt_m;
+        let builtin = &self.sim.environment.builtin.atmosphere;
+        let external = fresh.map(|s| {
+            let temperature_k = f64::from(s.temperature_k);
+            let air = AirState {
+                temperature_k,
                 pressure_pa: f64::from(s.pressure_pa),
                 density_kgm3: f64::from(s.density_kgpm3),
                 speed_of_sound_mps: f64::from(s.speed_of_sound_mps),
-                viscosity_pas: StandardEnvironment::default()
-                    .atmosphere
-                    .at_geometric(0.0)
-                    .viscosity_pas,
-            },
-            wind_ned_mps: Vector3::new(
+                // The sample carries no viscosity: Sutherland's law at its temperature.
+                viscosity_pas: sutherland_viscosity_pas(temperature_k),
+            };
+            let wind_ned_mps = Vector3::new(
                 f64::from(s.wind_ned_mps.x),
                 f64::from(s.wind_ned_mps.y),
                 f64::from(s.wind_ned_mps.z),
-            ),
-            alt_m: self.last_eval.pos.alt_m,
+            );
+            ExternalAir::new(air, wind_ned_mps, alt_m, builtin)
         });
         if external.is_some() != self.sim.environment.external.is_some() {
             ev.atmosphere_source_changed = true;
