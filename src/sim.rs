@@ -348,20 +348,68 @@ pub fn derivative<E: Environment>(
     (e.derivative, e.pos, e.tas_mps)
 }
 
+/// What stages 1 to 4 of an evaluation give: attitude, position, the air, and the
+/// kinematics relative to the earth and to the air mass. All an autopilot's or a
+/// display's measurements need, without the forces ([`Simulation::kinematics`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirKinematics {
+    /// Geodetic position (sines/cosines) and height of the CG.
+    pub pos: GeodeticTrig,
+    /// ECEF to body DCM.
+    pub c_ecef_to_body: Matrix3<f64>,
+    /// ECEF to local NED DCM.
+    pub c_ecef_to_ned: Matrix3<f64>,
+    /// The air at the CG.
+    pub air: AirSample,
+    /// Velocity relative to the earth, body axes, m/s.
+    pub v_body_mps: Vector3<f64>,
+    /// Velocity relative to the air mass (wind and gust removed), body axes, m/s.
+    pub v_air_body_mps: Vector3<f64>,
+    /// Airspeed and the flow angles' sines and cosines.
+    pub flow: kin::FlowTrig,
+    /// True airspeed, m/s.
+    pub tas_mps: f64,
+    /// Angle of attack, rad (0 when not computed: see [`air_kinematics`]).
+    pub alpha_rad: f64,
+    /// Sideslip, rad (0 when not computed).
+    pub beta_rad: f64,
+    /// Dynamic pressure, Pa.
+    pub qbar_pa: f64,
+    /// Mach number.
+    pub mach: f64,
+    /// The earth's rotation rate, body axes, rad/s.
+    pub w_ie_body: Vector3<f64>,
+    /// Body rates relative to the earth, body axes, rad/s.
+    pub omega_be_body_radps: Vector3<f64>,
+    /// Body rates relative to the air mass (gust rotation removed), body axes, rad/s.
+    pub omega_air_body_radps: Vector3<f64>,
+}
+
+impl AirKinematics {
+    /// Velocity relative to the earth, NED axes, m/s.
+    pub fn v_ned_mps(&self, state: &RigidBodyState) -> Vector3<f64> {
+        self.c_ecef_to_ned * state.v_ecef_mps
+    }
+
+    /// Euler angles of the body relative to the local NED frame.
+    pub fn euler_ned_to_body(&self) -> Euler {
+        dcm_to_euler(&(self.c_ecef_to_body * self.c_ecef_to_ned.transpose()))
+    }
+}
+
+/// Stages 1 to 4 of an evaluation (module docs) for a body state in a gust. `anchor`:
+/// as in [`derivative`]; `angles`: whether alpha and beta themselves are computed (two
+/// `atan2`; their sines and cosines always are).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn evaluate_impl<E: Environment, const FULL: bool>(
-    model: &VehicleModel,
+pub fn air_kinematics<E: Environment>(
     cfg: &SimConfig,
     env: &E,
-    inputs: &StepInputs,
+    gust: &crate::environment::turbulence::Gust,
     t_s: f64,
-    state: &VehicleState,
+    body: &RigidBodyState,
     anchor: Option<&Anchor>,
-    scratch: &mut Scratch,
-) -> Evaluation {
-    let controls = &inputs.controls;
-    let body = &state.body;
+    angles: bool,
+) -> AirKinematics {
     // 1. Attitude.
     let c_ecef_to_body = body.q_ecef_to_body.to_dcm();
     // 2. Position and local frame.
@@ -380,7 +428,6 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     // 4. Air-relative kinematics.
     let v_body_mps = c_ecef_to_body * body.v_ecef_mps;
     let wind = &air.wind_ned_mps;
-    let gust = &inputs.gust;
     let v_air_body_mps = if wind.x == 0.0 && wind.y == 0.0 && wind.z == 0.0 {
         v_body_mps - gust.v_gust_body_mps
     } else {
@@ -388,10 +435,9 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
             c_ecef_to_body * (c_ecef_to_ned.transpose() * wind) + gust.v_gust_body_mps;
         kin::body_aero_velocity(&v_body_mps, &wind_body_mps)
     };
-    let aero_on = cfg.aero_enabled && !matches!(model.aero, AeroModel::None);
     let flow = kin::flow_trig(&v_air_body_mps);
     let tas_mps = flow.tas_mps;
-    let (alpha_rad, beta_rad) = if FULL || (aero_on && model.flow_angles_needed) {
+    let (alpha_rad, beta_rad) = if angles {
         (kin::alpha(&v_air_body_mps), kin::beta(&v_air_body_mps))
     } else {
         (0.0, 0.0)
@@ -402,6 +448,59 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     let w_ie_body = c_ecef_to_body.column(2) * cfg.earth.omega_radps;
     let omega_be_body_radps = body.omega_body_radps - w_ie_body;
     let omega_air_body_radps = omega_be_body_radps - gust.omega_gust_body_radps;
+    AirKinematics {
+        pos,
+        c_ecef_to_body,
+        c_ecef_to_ned,
+        air,
+        v_body_mps,
+        v_air_body_mps,
+        flow,
+        tas_mps,
+        alpha_rad,
+        beta_rad,
+        qbar_pa,
+        mach,
+        w_ie_body,
+        omega_be_body_radps,
+        omega_air_body_radps,
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_impl<E: Environment, const FULL: bool>(
+    model: &VehicleModel,
+    cfg: &SimConfig,
+    env: &E,
+    inputs: &StepInputs,
+    t_s: f64,
+    state: &VehicleState,
+    anchor: Option<&Anchor>,
+    scratch: &mut Scratch,
+) -> Evaluation {
+    let controls = &inputs.controls;
+    let body = &state.body;
+    let aero_on = cfg.aero_enabled && !matches!(model.aero, AeroModel::None);
+    let angles = FULL || (aero_on && model.flow_angles_needed);
+    // Stages 1 to 4.
+    let AirKinematics {
+        pos,
+        c_ecef_to_body,
+        c_ecef_to_ned,
+        air,
+        v_body_mps,
+        v_air_body_mps,
+        flow,
+        tas_mps,
+        alpha_rad,
+        beta_rad,
+        qbar_pa,
+        mach,
+        w_ie_body,
+        omega_be_body_radps,
+        omega_air_body_radps,
+    } = air_kinematics(cfg, env, &inputs.gust, t_s, body, anchor, angles);
 
     // 5. Aerodynamics (about the moment reference point).
     let r = &model.reference;
@@ -849,6 +948,20 @@ impl<E: Environment> Simulation<E> {
         )
     }
 
+    /// Stages 1 to 4 of [`Self::evaluate`] at the current state: the same attitude,
+    /// position, air and air-relative kinematics, without the forces.
+    pub fn kinematics(&self) -> AirKinematics {
+        air_kinematics(
+            &self.config,
+            &self.environment,
+            &self.gust,
+            self.time_s(),
+            &self.state.body,
+            None,
+            true,
+        )
+    }
+
     /// Advances one fixed step with the current controls. On error the state is left as
     /// it was before the step and the error names the stage that produced the first
     /// non-finite value.
@@ -912,5 +1025,54 @@ impl<E: Environment> Simulation<E> {
                 rk_stage: 4,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::environment::{Severity, StandardEnvironment, WindField};
+
+    /// `Simulation::kinematics` is stages 1 to 4 of `evaluate`: the same numbers, in wind
+    /// and turbulence, as the P68B flies (the autopilot measures with it).
+    #[test]
+    fn kinematics_are_the_evaluations_first_stages() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
+        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let cfg = SimConfig::default();
+        let env = StandardEnvironment {
+            wind: WindField::Steady {
+                wind_ned_mps: Vector3::new(5.0, -8.0, 0.5),
+            },
+            ..Default::default()
+        };
+        let (alt_m, tas_mps) = model.trim_condition.unwrap();
+        let target = crate::trim::TrimTarget::straight(
+            Geodetic::from_deg(36.0, -75.0, alt_m),
+            tas_mps,
+            0.0,
+            0.0,
+        );
+        let t = crate::trim::trim(&model, &cfg, &env, &target).unwrap();
+        let mut sim = Simulation::new(model, cfg, env, t.state);
+        sim.controls = t.controls;
+        sim.set_turbulence(Some(Severity::Moderate), 7);
+        for _ in 0..240 {
+            sim.step().unwrap();
+            let k = sim.kinematics();
+            let e = sim.evaluate();
+            assert_eq!(k.pos, e.pos);
+            assert_eq!(k.c_ecef_to_body, e.c_ecef_to_body);
+            assert_eq!(k.c_ecef_to_ned, e.c_ecef_to_ned);
+            assert_eq!(k.air, e.air);
+            assert_eq!(k.v_air_body_mps, e.v_air_body_mps);
+            assert_eq!(
+                (k.tas_mps, k.alpha_rad, k.beta_rad, k.qbar_pa, k.mach),
+                (e.tas_mps, e.alpha_rad, e.beta_rad, e.qbar_pa, e.mach)
+            );
+            assert_eq!(k.omega_air_body_radps, e.omega_air_body_radps);
+        }
+        assert!(sim.gust.v_gust_body_mps.norm() > 0.0, "turbulence was on");
     }
 }

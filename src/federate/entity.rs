@@ -35,7 +35,7 @@ use crate::federation::mapping::{
 use crate::federation::wire::{
     Aircraft, AtmosphereSample, AutopilotCommand, FlightData, PilotInput,
 };
-use crate::sim::{Evaluation, SimConfig, Simulation, StepError};
+use crate::sim::{AirKinematics, Evaluation, SimConfig, Simulation, StepError};
 use crate::trim::{TrimError, TrimTarget, trim};
 use nalgebra::Vector3;
 
@@ -126,7 +126,8 @@ pub enum EntityError {
     Config(String),
 }
 
-fn measurements(sim: &Simulation<FederateEnvironment>, e: &Evaluation) -> Measurements {
+/// What the autopilot measures: stages 1 to 4 of an evaluation (no forces needed).
+fn measurements(sim: &Simulation<FederateEnvironment>, e: &AirKinematics) -> Measurements {
     let eu = e.euler_ned_to_body();
     let w =
         sim.state.body.omega_body_radps - e.c_ecef_to_body.column(2) * sim.config.earth.omega_radps;
@@ -201,7 +202,7 @@ impl AircraftEntity {
         let mut sim = Simulation::new(model, sim_cfg, env, t.state);
         sim.controls = t.controls;
         let last_eval = sim.evaluate();
-        let m = measurements(&sim, &last_eval);
+        let m = measurements(&sim, &sim.kinematics());
         let gains = with_stall_floor(gains, &sim.model);
         let mut autopilot = Autopilot::new(gains, t.controls, t.theta_rad, &m);
         if init.autopilot {
@@ -252,7 +253,7 @@ impl AircraftEntity {
         )
         .map_err(|e| EntityError::Config(format!("{}: {e}", identity.marking.as_str())))?;
         let last_eval = sim.clone().evaluate();
-        let m = measurements(&sim, &last_eval);
+        let m = measurements(&sim, &sim.kinematics());
         let controls = sim.controls;
         let gains = with_stall_floor(gains, &sim.model);
         let autopilot = Autopilot::new(gains, controls, m.theta_rad, &m);
@@ -454,7 +455,7 @@ impl AircraftEntity {
             self.pilot = None;
             ev.input_timed_out = true;
             if !self.autopilot.modes.any() {
-                let m = measurements(&self.sim, &self.last_eval);
+                let m = measurements(&self.sim, &self.sim.kinematics());
                 self.autopilot.targets.heading_rad = m.psi_rad;
                 self.autopilot.targets.alt_msl_m = m.alt_msl_m;
                 self.autopilot.targets.tas_mps = m.tas_mps;
@@ -473,8 +474,7 @@ impl AircraftEntity {
         let steps = (frame_dt_s / self.config.dt_s).round().max(1.0) as usize;
         let lim = self.sim.model.controls;
         for _ in 0..steps {
-            let e = self.sim.evaluate();
-            let m = measurements(&self.sim, &e);
+            let m = measurements(&self.sim, &self.sim.kinematics());
             let command = if self.autopilot.modes.any() {
                 self.autopilot.update(&m, &self.manual, self.config.dt_s)
             } else {
