@@ -30,6 +30,7 @@ pub mod route;
 pub mod runner;
 pub mod script;
 pub mod spawn;
+pub mod split;
 
 use crate::earth::Geodetic;
 use crate::federation::wire::{EntityIdentifier, FlightData};

@@ -94,6 +94,10 @@ struct ExerciseArgs {
     /// Do not draw tracks.png and profiles.png.
     #[arg(long)]
     no_pictures: bool,
+    /// Fast mode: keep to one core (by default half of the aircraft are advanced on a
+    /// second core; the results are the same).
+    #[arg(long, requires = "fast")]
+    one_core: bool,
     /// Print summary.json to stdout instead of the text summary.
     #[arg(long)]
     json: bool,
@@ -566,6 +570,7 @@ fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
     options.live_table = pacing == Pacing::RealTime && std::io::stdout().is_terminal() && !a.json;
     options.progress = pacing == Pacing::Fast && std::io::stderr().is_terminal();
     options.spawned = a.spawn;
+    options.two_cores = !a.one_core;
     let shutdown = shutdown_flag()?;
     let supervisor = if a.spawn {
         let domain = match a.domain.or(spec.federation.domain) {

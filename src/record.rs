@@ -199,6 +199,11 @@ pub enum RecordError {
 pub struct RecorderOptions {
     /// Chunk compression.
     pub compression: Compression,
+    /// Compression level (0: the library's default, zstd 3). The default, zstd level 1,
+    /// makes flight recordings only 1.7 % larger than level 3 at about half the cost:
+    /// racetrack-20's 600 s are 297 MB raw, 161 MB at level 3, 164 MB at level 1, and
+    /// compressing them took 1.0 s of the fast run at level 3, 0.3 s at level 1.
+    pub compression_level: u32,
     /// Target uncompressed chunk size, bytes (a chunk is closed once it is larger).
     pub chunk_size: u64,
 }
@@ -207,6 +212,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
             compression: Compression::Zstd,
+            compression_level: 1,
             chunk_size: 1024 * 1024,
         }
     }
@@ -215,7 +221,7 @@ impl Default for RecorderOptions {
 /// Chunk compression of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Compression {
-    /// Zstandard (the default: about 4x smaller than raw for flight data, see the README).
+    /// Zstandard (the default: flight recordings come out about 1.8x smaller than raw).
     Zstd,
     /// LZ4 (faster, larger).
     Lz4,
@@ -266,8 +272,8 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Creates (or truncates) the recording `path` with the default options (zstd chunks
-    /// of 1 MiB).
+    /// Creates (or truncates) the recording `path` with the default options (zstd level 1
+    /// chunks of 1 MiB).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         Self::create_with(path, &RecorderOptions::default())
     }
@@ -288,6 +294,7 @@ impl Recorder {
             .profile(PROFILE)
             .library(concat!("aerofed ", env!("CARGO_PKG_VERSION")))
             .compression(compression)
+            .compression_level(options.compression_level)
             .chunk_size(Some(options.chunk_size.max(1024)))
             // Compress in the writing thread: zstd's worker threads would compete with
             // the frame loop on a 2-core machine for no gain at these rates.

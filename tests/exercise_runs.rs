@@ -421,3 +421,44 @@ fn malformed_launch_configs_name_file_line_and_field() {
         assert!(!out.exists(), "{name}: output written for a refused config");
     }
 }
+
+/// Fast mode's second core changes no result: the 20 aircraft fly the first 60 s of the
+/// racetrack exercise (turns, turbulence, wind shear) to the same CSV bytes on one core
+/// and on two.
+#[test]
+fn fast_mode_on_two_cores_gives_the_same_flights() {
+    let spec = LaunchConfig::from_file(&config("racetrack-20.toml")).unwrap();
+    let mut csvs = Vec::new();
+    for two_cores in [false, true] {
+        let out = common::scratch(if two_cores {
+            "exercise_split_two"
+        } else {
+            "exercise_split_one"
+        });
+        let mut options = RunOptions::new(Pacing::Fast, &out);
+        options.pictures = false;
+        options.duration_s = Some(60.0);
+        options.two_cores = two_cores;
+        let summary = Exercise::new(spec.clone(), options)
+            .unwrap()
+            .run(&Arc::new(AtomicBool::new(false)))
+            .unwrap();
+        assert_eq!(summary.aircraft.len(), 20);
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|f| f.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+            .map(|p| {
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                (name, std::fs::read(&p).unwrap())
+            })
+            .collect();
+        files.sort();
+        assert_eq!(files.len(), 20);
+        csvs.push(files);
+    }
+    for ((name, one), (_, two)) in csvs[0].iter().zip(&csvs[1]) {
+        assert!(one.len() > 1000, "{name} has rows");
+        assert!(one == two, "{name} differs between one core and two");
+    }
+}

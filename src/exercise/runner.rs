@@ -104,6 +104,9 @@ pub struct RunOptions {
     /// their own (`--spawn`, [`super::spawn`]): this process makes no entities for them
     /// and publishes no atmosphere; it waits for them to appear before starting.
     pub spawned: bool,
+    /// Fast: advance half of the aircraft on a second core ([`super::split`]). Results
+    /// are the same either way.
+    pub two_cores: bool,
 }
 
 impl RunOptions {
@@ -120,6 +123,7 @@ impl RunOptions {
             live_table: false,
             progress: false,
             spawned: false,
+            two_cores: true,
         }
     }
 }
@@ -412,6 +416,8 @@ pub struct Exercise {
     failures: Vec<String>,
     files: Vec<PathBuf>,
     supervisor: Option<super::spawn::Supervisor>,
+    /// Fast mode's helper thread, while a fast run is on.
+    splitter: Option<super::split::FrameSplitter>,
 }
 
 /// A loaded model and the autopilot gains for it (with its altitude-hold speed floor),
@@ -623,6 +629,7 @@ impl Exercise {
             failures: Vec::new(),
             files: vec![recording],
             supervisor: None,
+            splitter: None,
             options,
             spec,
         };
@@ -740,16 +747,21 @@ impl Exercise {
         let mut failed = Vec::new();
         match &mut self.backend {
             Backend::Local(v) => {
-                let mut i = 0;
-                while i < v.len() {
-                    match v[i].advance(self.frame_dt_s, now_ns) {
-                        Ok(_) => i += 1,
-                        Err(e) => {
-                            let x = v.remove(i);
-                            failed.push(format!("{}: {e}", x.identity.marking.as_str()));
-                        }
+                let errors: Vec<Option<crate::sim::StepError>> = match self.splitter.as_mut() {
+                    Some(s) => s.advance(v, self.frame_dt_s, now_ns),
+                    None => v
+                        .iter_mut()
+                        .map(|e| e.advance(self.frame_dt_s, now_ns).err())
+                        .collect(),
+                };
+                let mut errors = errors.into_iter();
+                v.retain(|x| match errors.next().flatten() {
+                    None => true,
+                    Some(e) => {
+                        failed.push(format!("{}: {e}", x.identity.marking.as_str()));
+                        false
                     }
-                }
+                });
             }
             Backend::Dds(d) => {
                 for f in d.node.frame(now_ns, self.frame_dt_s) {
@@ -1046,6 +1058,12 @@ impl Exercise {
         let mut table_lines = 0usize;
         match self.options.pacing {
             Pacing::Fast => {
+                if self.options.two_cores && matches!(self.backend, Backend::Local(_)) {
+                    match super::split::FrameSplitter::start() {
+                        Ok(s) => self.splitter = Some(s),
+                        Err(e) => warn!(error = %e, "no helper thread: fast mode on one core"),
+                    }
+                }
                 while frames_total.is_none_or(|n| self.frame_index < n)
                     && !shutdown.load(Ordering::Relaxed)
                 {
