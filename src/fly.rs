@@ -185,7 +185,8 @@ impl CsvRecorder {
             if i > 0 {
                 line.push(',');
             }
-            line.push_str(&format!("{v:.9e}"));
+            // Formatted in place: no string per value.
+            let _ = std::fmt::Write::write_fmt(&mut line, format_args!("{v:.9e}"));
         }
         writeln!(self.out, "{line}").map_err(|source| FlyError::Write {
             path: self.path.clone(),

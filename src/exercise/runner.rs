@@ -418,6 +418,45 @@ pub struct Exercise {
     supervisor: Option<super::spawn::Supervisor>,
     /// Fast mode's helper thread, while a fast run is on.
     splitter: Option<super::split::FrameSplitter>,
+    /// The last frame's records of the local aircraft, written to the recording and the
+    /// CSV files at the start of the next frame (on a fast run, while the helper thread
+    /// advances its aircraft) or when the run finishes.
+    pending: Vec<PendingRecord>,
+}
+
+/// One local aircraft's records of one frame, still to be written.
+struct PendingRecord {
+    id: EntityIdentifier,
+    now_ns: i64,
+    aircraft: Aircraft,
+    flight_data: FlightData,
+    row: Option<[f64; crate::fly::FLY_COLUMNS.len()]>,
+}
+
+/// Writes `pending` (and empties it): each record to the recording, each row to its
+/// aircraft's CSV file.
+fn write_pending(
+    pending: &mut Vec<PendingRecord>,
+    recorder: &mut Option<Recorder>,
+    tracked: &mut BTreeMap<EntityIdentifier, Tracked>,
+) -> Result<(), ExerciseError> {
+    for p in pending.drain(..) {
+        if let Some(r) = recorder.as_mut() {
+            let t = p.now_ns.max(0) as u64;
+            if let Err(e) = r
+                .write(t, &p.aircraft)
+                .and_then(|_| r.write(t, &p.flight_data))
+            {
+                warn!(error = %e, "recording: sample not written");
+            }
+        }
+        if let Some(row) = p.row
+            && let Some(c) = tracked.get_mut(&p.id).and_then(|t| t.csv.as_mut())
+        {
+            c.write(&row)?;
+        }
+    }
+    Ok(())
 }
 
 /// A loaded model and the autopilot gains for it (with its altitude-hold speed floor),
@@ -630,6 +669,7 @@ impl Exercise {
             files: vec![recording],
             supervisor: None,
             splitter: None,
+            pending: Vec::new(),
             options,
             spec,
         };
@@ -747,12 +787,22 @@ impl Exercise {
         let mut failed = Vec::new();
         match &mut self.backend {
             Backend::Local(v) => {
+                let (pending, recorder, tracked) =
+                    (&mut self.pending, &mut self.recorder, &mut self.tracked);
                 let errors: Vec<Option<crate::sim::StepError>> = match self.splitter.as_mut() {
-                    Some(s) => s.advance(v, self.frame_dt_s, now_ns),
-                    None => v
-                        .iter_mut()
-                        .map(|e| e.advance(self.frame_dt_s, now_ns).err())
-                        .collect(),
+                    Some(s) => {
+                        let (errors, written) = s.advance_with(v, self.frame_dt_s, now_ns, || {
+                            write_pending(pending, recorder, tracked)
+                        });
+                        written?;
+                        errors
+                    }
+                    None => {
+                        write_pending(pending, recorder, tracked)?;
+                        v.iter_mut()
+                            .map(|e| e.advance(self.frame_dt_s, now_ns).err())
+                            .collect()
+                    }
                 };
                 let mut errors = errors.into_iter();
                 v.retain(|x| match errors.next().flatten() {
@@ -764,6 +814,7 @@ impl Exercise {
                 });
             }
             Backend::Dds(d) => {
+                write_pending(&mut self.pending, &mut self.recorder, &mut self.tracked)?;
                 for f in d.node.frame(now_ns, self.frame_dt_s) {
                     failed.push(f.to_string());
                 }
@@ -789,20 +840,22 @@ impl Exercise {
                 t.removed = true;
             }
         }
-        for (id, a, fd, row) in records {
-            self.record(now_ns, &a);
-            self.record(now_ns, &fd);
+        for (id, a, fd, mut row) in records {
             observations.push(AircraftObservation::from_flight_data(&fd));
             if let Some(t) = self.tracked.get_mut(&id) {
                 t.observe(&fd, now_ns);
-                if let Some(mut row) = row {
+                if let Some(row) = row.as_mut() {
                     row[0] = t_s;
                     t.sample(t_s, &fd);
-                    if let Some(c) = t.csv.as_mut() {
-                        c.write(&row)?;
-                    }
                 }
             }
+            self.pending.push(PendingRecord {
+                id,
+                now_ns,
+                aircraft: a,
+                flight_data: fd,
+                row,
+            });
         }
         // 3. Aircraft of other federates.
         self.poll_external(now_ns, t_s, csv_now)?;
@@ -1271,6 +1324,7 @@ impl Exercise {
         wall_s: f64,
         timing: Option<StatsReport>,
     ) -> Result<ExerciseSummary, ExerciseError> {
+        write_pending(&mut self.pending, &mut self.recorder, &mut self.tracked)?;
         let recording = match self.recorder.take() {
             Some(r) => r.finish()?,
             None => return Err(ExerciseError::Options("recording already finished".into())),

@@ -1,16 +1,19 @@
-//! Fast mode's second core: a helper thread that advances one part of the aircraft while
-//! the frame loop advances the other.
+//! Fast mode's second core: a helper thread that advances aircraft while the frame loop
+//! does its other work and advances the rest.
 //!
 //! Why not a thread pool: on these machines a pool that sleeps between frames costs more
 //! than it gains (rayon over two cores ran the 20-aircraft exercise at 65x real time
 //! against 84x on one core: every frame paid a wake-up, and aircraft moved between
-//! cores and caches). The helper here keeps the same aircraft every frame (the upper
-//! half of the list) and waits for the next frame by spinning, so handing a frame over
-//! costs well under a microsecond. It only exists in `--fast` runs, which are meant to
-//! use the machine fully.
+//! cores and caches). The helper here waits for the next frame by spinning, so handing
+//! a frame over costs well under a microsecond, and the two threads claim aircraft from
+//! the two ends of the list — the helper from the top down, the frame loop from the
+//! bottom up once its own work for the frame (writing the last frame's records) is done
+//! — until they meet. The split follows the load of each frame, and an aircraft stays on
+//! one core for as long as the load does not shift. The helper only exists in `--fast`
+//! runs, which are meant to use the machine fully.
 //!
-//! Each aircraft's advance reads and writes only that aircraft, so the split changes no
-//! result: a run gives the same numbers with and without it (tested).
+//! Each aircraft's advance reads and writes only that aircraft, so who advances it
+//! changes no result: a run gives the same numbers on one core and on two (tested).
 
 use std::cell::UnsafeCell;
 use std::sync::Arc;
@@ -20,14 +23,37 @@ use std::thread::JoinHandle;
 use crate::federate::entity::AircraftEntity;
 use crate::sim::StepError;
 
-/// One frame's work for the helper: a part of the aircraft list and where its results go.
+/// One frame's work: the whole aircraft list, each aircraft's claim flag and result slot.
 #[derive(Clone, Copy)]
 struct Job {
     entities: *mut AircraftEntity,
+    claimed: *const AtomicBool,
     results: *mut Option<StepError>,
     len: usize,
     frame_dt_s: f64,
     now_ns: i64,
+}
+
+impl Job {
+    /// Claims aircraft `i` (true: this thread advances it).
+    ///
+    /// # Safety
+    /// `i < len`, and the job's buffers are alive (see [`Shared`]).
+    unsafe fn claim(&self, i: usize) -> bool {
+        // SAFETY: `i < len` and `claimed` has `len` flags.
+        !unsafe { &*self.claimed.add(i) }.swap(true, Ordering::AcqRel)
+    }
+
+    /// Advances aircraft `i`, which this thread has claimed.
+    ///
+    /// # Safety
+    /// `i < len`, the job's buffers are alive, and this thread won [`Self::claim`] for
+    /// `i` (so no other reference to aircraft `i` or its result slot exists).
+    unsafe fn advance(&self, i: usize) {
+        // SAFETY: as documented: exclusive access to element `i` of both buffers.
+        let (e, r) = unsafe { (&mut *self.entities.add(i), &mut *self.results.add(i)) };
+        *r = e.advance(self.frame_dt_s, self.now_ns).err();
+    }
 }
 
 struct Shared {
@@ -45,9 +71,10 @@ struct Shared {
 
 // SAFETY: `job` is only written by the frame loop while the helper is idle (before the
 // generation it will read is published, or after it has finished the previous one) and
-// only read by the helper between seeing a new generation and publishing `finished`; the
-// pointers in it refer to aircraft and results that the frame loop keeps borrowed until
-// `finished` says the helper is done with them. `AircraftEntity` and `StepError` are Send.
+// only read by the helper between seeing a new generation and publishing `finished`. The
+// buffers it points to stay borrowed by the frame loop until `finished` says the helper
+// is done with them, and each aircraft is touched only by the thread that claimed it.
+// `AircraftEntity` and `StepError` are Send.
 unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
 
@@ -60,6 +87,7 @@ pub struct FrameSplitter {
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
     generation: u64,
+    claimed: Vec<AtomicBool>,
     results: Vec<Option<StepError>>,
 }
 
@@ -81,52 +109,66 @@ impl FrameSplitter {
             shared,
             thread: Some(thread),
             generation: 0,
+            claimed: Vec::new(),
             results: Vec::new(),
         })
     }
 
-    /// Advances every aircraft over one frame (as [`AircraftEntity::advance`]), the
-    /// upper half on the helper thread; returns each aircraft's error, in order.
-    pub fn advance(
+    /// Advances every aircraft over one frame (as [`AircraftEntity::advance`]), with the
+    /// helper thread, after running `extra` on this thread; returns each aircraft's
+    /// error, in order, and what `extra` returned.
+    pub fn advance_with<R>(
         &mut self,
         entities: &mut [AircraftEntity],
         frame_dt_s: f64,
         now_ns: i64,
-    ) -> Vec<Option<StepError>> {
-        let split = entities.len().div_ceil(2);
-        let (mine, theirs) = entities.split_at_mut(split);
+        extra: impl FnOnce() -> R,
+    ) -> (Vec<Option<StepError>>, R) {
+        let n = entities.len();
+        self.claimed.clear();
+        self.claimed.resize_with(n, || AtomicBool::new(false));
         self.results.clear();
-        self.results.resize_with(theirs.len(), || None);
+        self.results.resize_with(n, || None);
+        let job = Job {
+            entities: entities.as_mut_ptr(),
+            claimed: self.claimed.as_ptr(),
+            results: self.results.as_mut_ptr(),
+            len: n,
+            frame_dt_s,
+            now_ns,
+        };
         // SAFETY (see `Shared`): the helper is idle (it finished the last generation).
         unsafe {
-            *self.shared.job.get() = Some(Job {
-                entities: theirs.as_mut_ptr(),
-                results: self.results.as_mut_ptr(),
-                len: theirs.len(),
-                frame_dt_s,
-                now_ns,
-            });
+            *self.shared.job.get() = Some(job);
         }
         self.generation += 1;
         self.shared
             .generation
             .store(self.generation, Ordering::Release);
-        // Wait for the helper even if an advance here panics, so that it never works
-        // on aircraft the caller no longer holds.
+        // From here until the helper is done, the aircraft are reached only through
+        // `job`. Wait for the helper even if something here panics, so that it never
+        // works on buffers the caller no longer holds.
         let wait = WaitForHelper {
             shared: &self.shared,
             generation: self.generation,
         };
-        let mut out: Vec<Option<StepError>> = mine
-            .iter_mut()
-            .map(|e| e.advance(frame_dt_s, now_ns).err())
-            .collect();
+        let r = extra();
+        for i in 0..n {
+            // SAFETY: i < n; the buffers live until `wait` is dropped below; advance
+            // only what this thread claimed. The helper claims from the top down, so
+            // the first aircraft it already holds marks where the two met.
+            unsafe {
+                if !job.claim(i) {
+                    break;
+                }
+                job.advance(i);
+            }
+        }
         drop(wait);
         if self.shared.panicked.load(Ordering::Acquire) {
             panic!("the fast-mode helper thread panicked while advancing aircraft");
         }
-        out.append(&mut self.results);
-        out
+        (std::mem::take(&mut self.results), r)
     }
 }
 
@@ -155,8 +197,8 @@ impl Drop for FrameSplitter {
 fn helper(shared: &Shared) {
     let mut seen = 0u64;
     loop {
-        // Spin for the next frame; yield the core now and then, and when the frame loop
-        // is slow to come back (the end of the run, a slow script).
+        // Spin for the next frame; yield the core now and then (the end of the run, a
+        // slow script).
         let mut spins = 0u32;
         let generation = loop {
             let g = shared.generation.load(Ordering::Acquire);
@@ -178,11 +220,15 @@ fn helper(shared: &Shared) {
         let job = unsafe { *shared.job.get() };
         if let Some(job) = job {
             let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                for i in 0..job.len {
-                    // SAFETY: indices below `len` of the helper's part, which the frame
-                    // loop does not touch until `finished` is published.
-                    let (e, r) = unsafe { (&mut *job.entities.add(i), &mut *job.results.add(i)) };
-                    *r = e.advance(job.frame_dt_s, job.now_ns).err();
+                for i in (0..job.len).rev() {
+                    // SAFETY: i < len; the frame loop keeps the buffers alive until
+                    // `finished`; advance only what this thread claimed.
+                    unsafe {
+                        if !job.claim(i) {
+                            break;
+                        }
+                        job.advance(i);
+                    }
                 }
             }));
             if run.is_err() {
