@@ -441,7 +441,8 @@ impl EarthModel {
         let g = e * anchor.inv_p * (1.0 + q * (1.0 + q));
         let dlon = g * (1.0 - g * g / 3.0);
         let dalt = -d + 0.5 * n * n * im * (1.0 + d * im) + 0.5 * e * e * inn * (1.0 + d * inn);
-        // sin and cos of the angle sums; |Δ| < 4e-5 rad, so the series stop at Δ³.
+        // sin and cos of the angle sums: |Δφ| < 4e-5 rad and |Δλ| < 1e-3 rad (the anchor
+        // serves nothing nearer the axis), so the series stop at Δ³ (cos: Δ⁴/24 < 5e-14).
         let (sd, cd) = (dlat * (1.0 - dlat * dlat / 6.0), 1.0 - 0.5 * dlat * dlat);
         let (sl, cl) = (dlon * (1.0 - dlon * dlon / 6.0), 1.0 - 0.5 * dlon * dlon);
         Some(GeodeticTrig {

@@ -294,7 +294,10 @@ pub struct StepInputs {
 /// exponential); both agree with the exact conversions to far below the check cases'
 /// tolerances (1e-8 m, 1e-11 in sines and cosines, 1e-14 relative in the air: see the
 /// tests of [`crate::earth`] and [`crate::environment::atmosphere`]). A
-/// [`Simulation`] keeps one and renews it when the vehicle has moved farther.
+/// [`Simulation`] keeps one and renews it when the vehicle has moved farther. Being
+/// state, it is also why a simulation restarted from a copy of its state (anchored
+/// afresh) can differ from the uninterrupted run in the last digits (at most 1.7e-12
+/// relative over the NESC cases 1 to 10, which is what the anchors changed there).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Anchor {
     /// The position.

@@ -104,8 +104,8 @@ pub struct RunOptions {
     /// their own (`--spawn`, [`super::spawn`]): this process makes no entities for them
     /// and publishes no atmosphere; it waits for them to appear before starting.
     pub spawned: bool,
-    /// Fast: advance half of the aircraft on a second core ([`super::split`]). Results
-    /// are the same either way.
+    /// Fast: a helper thread on a second core advances aircraft beside the frame loop
+    /// ([`super::split`]). The results are the same either way.
     pub two_cores: bool,
 }
 
@@ -1131,6 +1131,8 @@ impl Exercise {
                         }
                     }
                 }
+                // The helper spins while it waits: stop it before the pictures.
+                self.splitter = None;
                 if self.options.progress {
                     progress_bar(self.time_s(), duration, wall0.elapsed().as_secs_f64());
                     eprintln!();
