@@ -1111,7 +1111,10 @@ impl Exercise {
         let mut table_lines = 0usize;
         match self.options.pacing {
             Pacing::Fast => {
-                if self.options.two_cores && matches!(self.backend, Backend::Local(_)) {
+                // A helper that spins only pays where it has a core of its own.
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                if self.options.two_cores && cores >= 2 && matches!(self.backend, Backend::Local(_))
+                {
                     match super::split::FrameSplitter::start() {
                         Ok(s) => self.splitter = Some(s),
                         Err(e) => warn!(error = %e, "no helper thread: fast mode on one core"),
