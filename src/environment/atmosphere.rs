@@ -122,13 +122,10 @@ impl Us1976 {
     /// The air at a geometric altitude above mean sea level.
     #[inline]
     pub fn at_geometric(&self, alt_m: f64) -> AirState {
-        let z = alt_m.clamp(MIN_ALT_M, MAX_ALT_M);
-        let h = Self::geopotential_m(z);
-        let i = layer_of(h);
+        let (z, h, i, tm) = self.locate(alt_m);
         let l = LAYER_LAPSE_K_PER_M[i];
         let tb = self.base_t_k[i];
         let dh = h - LAYER_H_M[i];
-        let tm = tb + l * dh;
         let p_std = if l == 0.0 {
             self.base_p_pa[i] * (-G0 * M0 * dh / (R_STAR * tb)).exp()
         } else {
@@ -137,6 +134,22 @@ impl Us1976 {
             self.base_p_pa[i] * ((G0 * M0 / (R_STAR * l)) * (tb / tm).ln()).exp()
         };
         self.state(z, tm, p_std)
+    }
+
+    /// A geometric altitude's place in the standard: the altitude clamped to the modelled
+    /// range, its geopotential altitude, its layer and the standard day's molecular-scale
+    /// temperature there.
+    #[inline(always)]
+    fn locate(&self, alt_m: f64) -> (f64, f64, usize, f64) {
+        let z = alt_m.clamp(MIN_ALT_M, MAX_ALT_M);
+        let h = Self::geopotential_m(z);
+        let i = layer_of(h);
+        (
+            z,
+            h,
+            i,
+            self.base_t_k[i] + LAYER_LAPSE_K_PER_M[i] * (h - LAYER_H_M[i]),
+        )
     }
 
     /// The air from the standard day's molecular-scale temperature and pressure at a
@@ -167,12 +180,8 @@ impl Us1976 {
     /// The air at a geometric altitude, exactly, with what
     /// [`at_geometric_near`](Self::at_geometric_near) needs to evaluate altitudes near it.
     pub fn anchor(&self, alt_m: f64) -> AtmosphereAnchor {
-        let z = alt_m.clamp(MIN_ALT_M, MAX_ALT_M);
-        let h = Self::geopotential_m(z);
-        let i = layer_of(h);
+        let (z, h, i, tm_std) = self.locate(alt_m);
         let l = LAYER_LAPSE_K_PER_M[i];
-        let tb = self.base_t_k[i];
-        let tm_std = tb + l * (h - LAYER_H_M[i]);
         let air = self.at_geometric(z);
         let p_std = air.pressure_pa / (self.sea_level_pressure_pa / P0_PA);
         // p/p0 = (1 + u)^α with u = L·Δh/Tm0 and α = -g0·M0/(R*·L) in a gradient layer,
