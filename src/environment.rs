@@ -92,8 +92,9 @@ pub struct ExternalAir {
     pub wind_ned_mps: Vector3<f64>,
     /// Geometric altitude the sample was computed for, m.
     pub alt_m: f64,
-    /// The built-in atmosphere at `alt_m` (what the sample is scaled against).
-    pub builtin_at_alt: AirState,
+    /// The built-in atmosphere at `alt_m` (what the sample is scaled against): derived
+    /// by [`Self::new`], so kept private.
+    builtin_at_alt: AirState,
 }
 
 impl ExternalAir {

@@ -94,8 +94,8 @@ struct ExerciseArgs {
     /// Do not draw tracks.png and profiles.png.
     #[arg(long)]
     no_pictures: bool,
-    /// Fast mode: keep to one core (by default half of the aircraft are advanced on a
-    /// second core; the results are the same).
+    /// Fast mode: keep to one core (by default a helper thread on a second core
+    /// advances aircraft beside the frame loop; the results are the same).
     #[arg(long, requires = "fast")]
     one_core: bool,
     /// Print summary.json to stdout instead of the text summary.
@@ -1007,8 +1007,7 @@ fn model_check(path: &Path, cg_pct_mac: Option<f64>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Parses an RPR EntityIdentifier `SITE.APP.NUM`.
-/// `--entity SITE.APP.NUM`: one specific entity (each number 1-65534; 0 means "none" and
+/// Parses `--entity SITE.APP.NUM`, an RPR EntityIdentifier of one specific entity (each number 1-65534; 0 means "none" and
 /// 65535 "all" in DIS), parsed as launch configs parse `entity_id`.
 fn parse_entity_id(s: &str) -> Result<aerofed::federation::wire::EntityIdentifier> {
     aerofed::exercise::config::parse_entity_id(s).map_err(|e| anyhow::anyhow!("--entity {e}"))

@@ -201,8 +201,9 @@ pub struct RecorderOptions {
     pub compression: Compression,
     /// Compression level (0: the library's default, zstd 3). The default, zstd level 1,
     /// makes flight recordings only 1.7 % larger than level 3 at about half the cost:
-    /// racetrack-20's 600 s are 297 MB raw, 161 MB at level 3, 164 MB at level 1, and
-    /// compressing them took 1.0 s of the fast run at level 3, 0.3 s at level 1.
+    /// racetrack-20's 600 s are 297 MB raw, 161 MB at level 3, 164 MB at level 1; its
+    /// one-core fast run took 7.4 s at level 3, 7.1 s at level 1 and 6.4 s uncompressed
+    /// (compression 1.0 s against 0.7 s).
     pub compression_level: u32,
     /// Target uncompressed chunk size, bytes (a chunk is closed once it is larger).
     pub chunk_size: u64,

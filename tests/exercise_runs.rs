@@ -427,6 +427,15 @@ fn malformed_launch_configs_name_file_line_and_field() {
 /// and on two.
 #[test]
 fn fast_mode_on_two_cores_gives_the_same_flights() {
+    // On one core the fast mode has no helper, and both runs would be the same code.
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI needs two cores to check fast mode's helper thread"
+        );
+        eprintln!("SKIP fast_mode_on_two_cores_gives_the_same_flights: one core available");
+        return;
+    }
     let spec = LaunchConfig::from_file(&config("racetrack-20.toml")).unwrap();
     let mut csvs = Vec::new();
     for two_cores in [false, true] {
@@ -444,6 +453,16 @@ fn fast_mode_on_two_cores_gives_the_same_flights() {
             .run(&Arc::new(AtomicBool::new(false)))
             .unwrap();
         assert_eq!(summary.aircraft.len(), 20);
+        // The helper did take aircraft (else both runs were one-core runs).
+        if two_cores {
+            assert!(
+                summary.helper_aircraft_frames > 1000,
+                "helper advanced {}",
+                summary.helper_aircraft_frames
+            );
+        } else {
+            assert_eq!(summary.helper_aircraft_frames, 0);
+        }
         let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
             .unwrap()
             .map(|f| f.unwrap().path())

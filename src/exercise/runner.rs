@@ -240,6 +240,9 @@ pub struct ExerciseSummary {
     pub files: Vec<PathBuf>,
     /// Aircraft whose FDM failed (they were removed; the exercise went on).
     pub failures: Vec<String>,
+    /// Fast mode: aircraft-frames advanced by the helper thread on the second core (0:
+    /// the run used one core).
+    pub helper_aircraft_frames: u64,
 }
 
 /// Per-aircraft bookkeeping of the runner.
@@ -422,6 +425,8 @@ pub struct Exercise {
     /// CSV files at the start of the next frame (on a fast run, while the helper thread
     /// advances its aircraft) or when the run finishes.
     pending: Vec<PendingRecord>,
+    /// What the helper thread advanced, once it has stopped.
+    helper_aircraft_frames: u64,
 }
 
 /// One local aircraft's records of one frame, still to be written.
@@ -670,6 +675,7 @@ impl Exercise {
             supervisor: None,
             splitter: None,
             pending: Vec::new(),
+            helper_aircraft_frames: 0,
             options,
             spec,
         };
@@ -1135,7 +1141,9 @@ impl Exercise {
                     }
                 }
                 // The helper spins while it waits: stop it before the pictures.
-                self.splitter = None;
+                if let Some(s) = self.splitter.take() {
+                    self.helper_aircraft_frames = s.helper_aircraft_frames();
+                }
                 if self.options.progress {
                     progress_bar(self.time_s(), duration, wall0.elapsed().as_secs_f64());
                     eprintln!();
@@ -1375,6 +1383,7 @@ impl Exercise {
             recording,
             files: self.files.clone(),
             failures: self.failures.clone(),
+            helper_aircraft_frames: self.helper_aircraft_frames,
         };
         let path = self.options.out_dir.join("summary.json");
         let json = serde_json::to_string_pretty(&summary)

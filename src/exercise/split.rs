@@ -89,6 +89,8 @@ pub struct FrameSplitter {
     generation: u64,
     claimed: Vec<AtomicBool>,
     results: Vec<Option<StepError>>,
+    /// Aircraft-frames the helper advanced.
+    helper_aircraft_frames: u64,
 }
 
 impl FrameSplitter {
@@ -111,6 +113,7 @@ impl FrameSplitter {
             generation: 0,
             claimed: Vec::new(),
             results: Vec::new(),
+            helper_aircraft_frames: 0,
         })
     }
 
@@ -153,22 +156,30 @@ impl FrameSplitter {
             generation: self.generation,
         };
         let r = extra();
+        let mut mine = n;
         for i in 0..n {
             // SAFETY: i < n; the buffers live until `wait` is dropped below; advance
             // only what this thread claimed. The helper claims from the top down, so
             // the first aircraft it already holds marks where the two met.
             unsafe {
                 if !job.claim(i) {
+                    mine = i;
                     break;
                 }
                 job.advance(i);
             }
         }
         drop(wait);
+        self.helper_aircraft_frames += (n - mine) as u64;
         if self.shared.panicked.load(Ordering::Acquire) {
             panic!("the fast-mode helper thread panicked while advancing aircraft");
         }
         (std::mem::take(&mut self.results), r)
+    }
+
+    /// Aircraft-frames the helper thread has advanced so far.
+    pub fn helper_aircraft_frames(&self) -> u64 {
+        self.helper_aircraft_frames
     }
 }
 
