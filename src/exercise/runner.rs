@@ -249,7 +249,6 @@ pub struct ExerciseSummary {
 struct Tracked {
     marking: String,
     external: bool,
-    csv: Option<CsvRecorder>,
     track: Track,
     distance_m: f64,
     last_pos: Option<Geodetic>,
@@ -266,11 +265,10 @@ struct Tracked {
 }
 
 impl Tracked {
-    fn new(marking: &str, external: bool, csv: Option<CsvRecorder>) -> Self {
+    fn new(marking: &str, external: bool) -> Self {
         Self {
             marking: marking.to_string(),
             external,
-            csv,
             track: Track {
                 marking: marking.to_string(),
                 samples: Vec::new(),
@@ -407,7 +405,10 @@ pub struct Exercise {
     backend: Backend,
     engine: ScriptEngine,
     atmosphere: AtmosphereConfig,
-    recorder: Option<Recorder>,
+    /// The recording and the CSV files; `None` while lent to the helper thread.
+    sink: Option<RecordSink>,
+    /// Records of this frame not yet handed to the sink.
+    queue: Vec<Queued>,
     tracked: BTreeMap<EntityIdentifier, Tracked>,
     frame_index: u64,
     period_ns: u64,
@@ -420,11 +421,7 @@ pub struct Exercise {
     files: Vec<PathBuf>,
     supervisor: Option<super::spawn::Supervisor>,
     /// Fast mode's helper thread, while a fast run is on.
-    splitter: Option<super::split::FrameSplitter>,
-    /// The last frame's records of the local aircraft, written to the recording and the
-    /// CSV files at the start of the next frame (on a fast run, while the helper thread
-    /// advances its aircraft) or when the run finishes.
-    pending: Vec<PendingRecord>,
+    splitter: Option<super::split::FrameSplitter<RecordSink>>,
     /// What the helper thread advanced, once it has stopped.
     helper_aircraft_frames: u64,
 }
@@ -438,30 +435,115 @@ struct PendingRecord {
     row: Option<[f64; crate::fly::FLY_COLUMNS.len()]>,
 }
 
-/// Writes `pending` (and empties it): each record to the recording, each row to its
-/// aircraft's CSV file.
-fn write_pending(
-    pending: &mut Vec<PendingRecord>,
-    recorder: &mut Option<Recorder>,
-    tracked: &mut BTreeMap<EntityIdentifier, Tracked>,
-) -> Result<(), ExerciseError> {
-    for p in pending.drain(..) {
-        if let Some(r) = recorder.as_mut() {
-            let t = p.now_ns.max(0) as u64;
-            if let Err(e) = r
-                .write(t, &p.aircraft)
-                .and_then(|_| r.write(t, &p.flight_data))
-            {
-                warn!(error = %e, "recording: sample not written");
+/// A recorded message other than the local aircraft's records (atmosphere samples,
+/// interactions, external aircraft), with its log time.
+trait Recordable: Send {
+    fn write_to(
+        &self,
+        r: &mut Recorder,
+        log_time_ns: u64,
+    ) -> Result<(), crate::record::RecordError>;
+}
+
+impl<T: crate::federation::wire::FomTopic + Send + 'static> Recordable for T {
+    fn write_to(
+        &self,
+        r: &mut Recorder,
+        log_time_ns: u64,
+    ) -> Result<(), crate::record::RecordError> {
+        r.write(log_time_ns, self)
+    }
+}
+
+/// Records the frame loop queues while the helper thread is still writing the last
+/// queue, before it waits for the helper (a few hundred frames of 20 aircraft).
+const MAX_QUEUED_RECORDS: usize = 8192;
+
+/// One entry of the record queue, written in order.
+// The queue is a reused `Vec`: the large variant is the common one, and boxing it
+// would allocate for every record.
+#[allow(clippy::large_enum_variant)]
+enum Queued {
+    /// A local aircraft's records of one frame.
+    Entity(PendingRecord),
+    /// Any other message, at its log time (ns).
+    Message(u64, Box<dyn Recordable>),
+    /// A new aircraft's CSV file (created by the frame loop, written from here on).
+    Csv(EntityIdentifier, CsvRecorder),
+}
+
+/// Where the records go: the recording and one CSV file per local aircraft. The frame
+/// loop queues each frame's records ([`Queued`]) and hands the queue over once a frame;
+/// on a fast run the sink is lent to the helper thread, which writes the queue while
+/// the frame loop runs the next frame's scripts (see [`super::split`]).
+struct RecordSink {
+    recorder: Option<Recorder>,
+    csv: BTreeMap<EntityIdentifier, CsvRecorder>,
+    queue: Vec<Queued>,
+    /// The first error writing a CSV file (the frame loop stops the run with it).
+    error: Option<ExerciseError>,
+}
+
+impl RecordSink {
+    /// Writes the queue (and empties it): each record to the recording, each row to its
+    /// aircraft's CSV file. A recording error is logged and the run goes on (the CSV
+    /// files still hold the flight); a CSV error is kept for the frame loop.
+    fn write_queue(&mut self) {
+        let Self {
+            recorder,
+            csv,
+            queue,
+            error,
+        } = self;
+        for q in queue.drain(..) {
+            match q {
+                Queued::Entity(p) => {
+                    if let Some(r) = recorder.as_mut() {
+                        let t = p.now_ns.max(0) as u64;
+                        if let Err(e) = r
+                            .write(t, &p.aircraft)
+                            .and_then(|_| r.write(t, &p.flight_data))
+                        {
+                            warn!(error = %e, "recording: sample not written");
+                        }
+                    }
+                    if let Some(row) = p.row
+                        && let Some(c) = csv.get_mut(&p.id)
+                        && let Err(e) = c.write(&row)
+                    {
+                        error.get_or_insert(e.into());
+                    }
+                }
+                Queued::Message(t, m) => {
+                    if let Some(r) = recorder.as_mut()
+                        && let Err(e) = m.write_to(r, t)
+                    {
+                        warn!(error = %e, "recording: sample not written");
+                    }
+                }
+                Queued::Csv(id, c) => {
+                    csv.insert(id, c);
+                }
             }
         }
-        if let Some(row) = p.row
-            && let Some(c) = tracked.get_mut(&p.id).and_then(|t| t.csv.as_mut())
-        {
-            c.write(&row)?;
-        }
     }
-    Ok(())
+
+    /// Takes `queue`'s entries (leaving it empty, with this sink's spare capacity).
+    fn take_queue(&mut self, queue: &mut Vec<Queued>) {
+        debug_assert!(self.queue.is_empty());
+        std::mem::swap(&mut self.queue, queue);
+    }
+
+    /// The first CSV error, if any.
+    fn check(&mut self) -> Result<(), ExerciseError> {
+        self.error.take().map_or(Ok(()), Err)
+    }
+}
+
+impl super::split::SideWork for RecordSink {
+    fn run(&mut self) {
+        self.write_queue();
+    }
 }
 
 /// A loaded model and the autopilot gains for it (with its altitude-hold speed floor),
@@ -661,7 +743,13 @@ impl Exercise {
             engine: ScriptEngine::new(&spec),
             atmosphere: spec.atmosphere.clone(),
             backend,
-            recorder: Some(recorder),
+            sink: Some(RecordSink {
+                recorder: Some(recorder),
+                csv: BTreeMap::new(),
+                queue: Vec::new(),
+                error: None,
+            }),
+            queue: Vec::new(),
             tracked: BTreeMap::new(),
             frame_index: 0,
             period_ns,
@@ -674,7 +762,6 @@ impl Exercise {
             files: vec![recording],
             supervisor: None,
             splitter: None,
-            pending: Vec::new(),
             helper_aircraft_frames: 0,
             options,
             spec,
@@ -725,15 +812,12 @@ impl Exercise {
             if external { "-external" } else { "" }
         );
         let path = self.options.out_dir.join(name);
-        let csv = if external {
-            None
-        } else {
+        if !external {
             let c = CsvRecorder::create(&path)?;
             self.files.push(path);
-            Some(c)
-        };
-        self.tracked
-            .insert(id, Tracked::new(marking, external, csv));
+            self.queue.push(Queued::Csv(id, c));
+        }
+        self.tracked.insert(id, Tracked::new(marking, external));
         Ok(())
     }
 
@@ -774,11 +858,55 @@ impl Exercise {
         self.request_id
     }
 
-    fn record<T: crate::federation::wire::FomTopic>(&mut self, now_ns: i64, msg: &T) {
-        if let Some(r) = self.recorder.as_mut()
-            && let Err(e) = r.write(now_ns.max(0) as u64, msg)
-        {
-            warn!(error = %e, "recording: sample not written");
+    fn record<T: crate::federation::wire::FomTopic + Clone + Send + 'static>(
+        &mut self,
+        now_ns: i64,
+        msg: &T,
+    ) {
+        self.queue
+            .push(Queued::Message(now_ns.max(0) as u64, Box::new(msg.clone())));
+    }
+
+    /// Hands this frame's queue to the sink: written here, or lent to the helper
+    /// thread on a fast run on two cores (to be written while this thread goes on).
+    /// Reports a CSV error of the queue written before.
+    fn hand_over_records(&mut self) -> Result<(), ExerciseError> {
+        let lent = match self.splitter.as_mut() {
+            Some(s) if s.is_lent() => {
+                // The helper may still be writing (zstd compresses a whole chunk at
+                // once): records queue up here meanwhile, up to a bound.
+                match s.try_reclaim() {
+                    Some(sink) => Some(sink),
+                    None if self.queue.len() < MAX_QUEUED_RECORDS => return Ok(()),
+                    None => s.reclaim(),
+                }
+            }
+            _ => None,
+        };
+        let mut sink = match lent.or_else(|| self.sink.take()) {
+            Some(s) => s,
+            None => return Err(ExerciseError::Options("recording already finished".into())),
+        };
+        let checked = sink.check();
+        sink.take_queue(&mut self.queue);
+        match self.splitter.as_mut() {
+            Some(s) if checked.is_ok() => s.lend(sink),
+            _ => {
+                sink.write_queue();
+                self.sink = Some(sink);
+            }
+        }
+        checked
+    }
+
+    /// Takes the sink back from the helper thread (waiting for its writing) and stops
+    /// the helper.
+    fn stop_helper(&mut self) {
+        if let Some(mut s) = self.splitter.take() {
+            if let Some(sink) = s.reclaim() {
+                self.sink = Some(sink);
+            }
+            self.helper_aircraft_frames = s.helper_aircraft_frames();
         }
     }
 
@@ -793,22 +921,12 @@ impl Exercise {
         let mut failed = Vec::new();
         match &mut self.backend {
             Backend::Local(v) => {
-                let (pending, recorder, tracked) =
-                    (&mut self.pending, &mut self.recorder, &mut self.tracked);
                 let errors: Vec<Option<crate::sim::StepError>> = match self.splitter.as_mut() {
-                    Some(s) => {
-                        let (errors, written) = s.advance_with(v, self.frame_dt_s, now_ns, || {
-                            write_pending(pending, recorder, tracked)
-                        });
-                        written?;
-                        errors
-                    }
-                    None => {
-                        write_pending(pending, recorder, tracked)?;
-                        v.iter_mut()
-                            .map(|e| e.advance(self.frame_dt_s, now_ns).err())
-                            .collect()
-                    }
+                    Some(s) => s.advance(v, self.frame_dt_s, now_ns),
+                    None => v
+                        .iter_mut()
+                        .map(|e| e.advance(self.frame_dt_s, now_ns).err())
+                        .collect(),
                 };
                 let mut errors = errors.into_iter();
                 v.retain(|x| match errors.next().flatten() {
@@ -820,7 +938,6 @@ impl Exercise {
                 });
             }
             Backend::Dds(d) => {
-                write_pending(&mut self.pending, &mut self.recorder, &mut self.tracked)?;
                 for f in d.node.frame(now_ns, self.frame_dt_s) {
                     failed.push(f.to_string());
                 }
@@ -830,6 +947,9 @@ impl Exercise {
             warn!("{f}: removed from the exercise");
         }
         self.failures.extend(failed.iter().cloned());
+        // The last frame's records go to the sink (on a fast run, to the helper thread,
+        // which writes them while this thread goes on with the frame).
+        self.hand_over_records()?;
         // 2. Records of the local aircraft: recorded, observed, sampled.
         let csv_now = self.frame_index % self.csv_divider == 0;
         let mut observations = Vec::with_capacity(self.tracked.len());
@@ -855,13 +975,13 @@ impl Exercise {
                     t.sample(t_s, &fd);
                 }
             }
-            self.pending.push(PendingRecord {
+            self.queue.push(Queued::Entity(PendingRecord {
                 id,
                 now_ns,
                 aircraft: a,
                 flight_data: fd,
                 row,
-            });
+            }));
         }
         // 3. Aircraft of other federates.
         self.poll_external(now_ns, t_s, csv_now)?;
@@ -1140,10 +1260,9 @@ impl Exercise {
                         }
                     }
                 }
-                // The helper spins while it waits: stop it before the pictures.
-                if let Some(s) = self.splitter.take() {
-                    self.helper_aircraft_frames = s.helper_aircraft_frames();
-                }
+                // The helper spins while it waits: stop it before the pictures (once it
+                // has written what it holds).
+                self.stop_helper();
                 if self.options.progress {
                     progress_bar(self.time_s(), duration, wall0.elapsed().as_secs_f64());
                     eprintln!();
@@ -1186,7 +1305,7 @@ impl Exercise {
                         }
                     }
                     if now.duration_since(last_flush).as_secs_f64() > 5.0 {
-                        if let Some(r) = self.recorder.as_mut()
+                        if let Some(r) = self.sink.as_mut().and_then(|s| s.recorder.as_mut())
                             && let Err(e) = r.flush()
                         {
                             warn!(error = %e, "recording: flush failed");
@@ -1337,17 +1456,22 @@ impl Exercise {
         wall_s: f64,
         timing: Option<StatsReport>,
     ) -> Result<ExerciseSummary, ExerciseError> {
-        write_pending(&mut self.pending, &mut self.recorder, &mut self.tracked)?;
-        let recording = match self.recorder.take() {
+        self.stop_helper();
+        self.hand_over_records()?;
+        let Some(mut sink) = self.sink.take() else {
+            return Err(ExerciseError::Options("recording already finished".into()));
+        };
+        sink.check()?;
+        let recording = match sink.recorder.take() {
             Some(r) => r.finish()?,
             None => return Err(ExerciseError::Options("recording already finished".into())),
         };
+        for c in std::mem::take(&mut sink.csv).into_values() {
+            c.finish()?;
+        }
         let mut aircraft = Vec::new();
         let mut tracks = Vec::new();
         for (id, t) in self.tracked.iter_mut() {
-            if let Some(c) = t.csv.take() {
-                c.finish()?;
-            }
             aircraft.push(t.summary(id, self.engine.route_progress(id)));
             tracks.push(t.track.clone());
         }
