@@ -158,6 +158,94 @@ pub fn fly<E: Environment>(
     })
 }
 
+/// Exact powers of ten (every one up to 10^22 is a double).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Appends `v` exactly as `format!("{v:.9e}")` writes it (ten significant digits,
+/// correctly rounded), at a fraction of its cost: the CSV files of a fast exercise
+/// format millions of values.
+///
+/// The ten digits come from one scaling by an exact power of ten, `m = |v|·10^(9−e)`,
+/// which rounds once (relative error ≤ 2⁻⁵³, so `m` ∈ [10⁹, 10¹⁰) is within 1.2·10⁻⁶
+/// of the exact value). Rounding `m` to an integer is then certain unless its fraction
+/// is within 10⁻⁵ of one half; those values (exact ties among them), zeros, non-finite
+/// values and magnitudes outside 10⁻¹³..10³¹ go to the standard formatter. A test
+/// compares the two on millions of values.
+pub fn push_sci9(out: &mut Vec<u8>, v: f64) {
+    let a = v.abs();
+    if let Some((digits, e)) = sci9_digits(a) {
+        if v.is_sign_negative() {
+            out.push(b'-');
+        }
+        let mut d = [0u8; 10];
+        let mut n = digits;
+        for slot in d.iter_mut().rev() {
+            *slot = b'0' + (n % 10) as u8;
+            n /= 10;
+        }
+        out.push(d[0]);
+        out.push(b'.');
+        out.extend_from_slice(&d[1..]);
+        out.push(b'e');
+        if e < 0 {
+            out.push(b'-');
+        }
+        let ue = e.unsigned_abs();
+        if ue >= 10 {
+            out.push(b'0' + (ue / 10) as u8);
+        }
+        out.push(b'0' + (ue % 10) as u8);
+    } else {
+        let _ = write!(out, "{v:.9e}");
+    }
+}
+
+/// The ten significant digits of `a > 0` (as an integer in [10⁹, 10¹⁰)) and its decimal
+/// exponent, where the rounding is certain; `None` where the standard formatter must
+/// decide (see [`push_sci9`]).
+#[inline]
+fn sci9_digits(a: f64) -> Option<(u64, i32)> {
+    if !(1e-13..1e31).contains(&a) {
+        return None;
+    }
+    // log10 of the binary exponent's power, then corrected by at most one.
+    let mut e = a.log10().floor() as i32;
+    for _ in 0..2 {
+        let k = 9 - e;
+        if k.unsigned_abs() as usize >= POW10.len() {
+            return None;
+        }
+        let m = if k >= 0 {
+            a * POW10[k as usize]
+        } else {
+            a / POW10[(-k) as usize]
+        };
+        if m < 1e9 {
+            e -= 1;
+            continue;
+        }
+        if m >= 1e10 {
+            e += 1;
+            continue;
+        }
+        let q = m.floor();
+        let frac = m - q;
+        if (frac - 0.5).abs() < 1e-5 {
+            return None;
+        }
+        let mut digits = q as u64 + u64::from(frac > 0.5);
+        if digits == 10_000_000_000 {
+            digits = 1_000_000_000;
+            e += 1;
+        }
+        return Some((digits, e));
+    }
+    None
+}
+
 /// A CSV writer for flight records (header of [`FLY_COLUMNS`]).
 pub struct CsvRecorder {
     path: String,
@@ -178,17 +266,17 @@ impl CsvRecorder {
         Ok(Self { path: p, out })
     }
 
-    /// Appends a row.
+    /// Appends a row (each value as `{:.9e}` formats it).
     pub fn write(&mut self, row: &[f64]) -> Result<(), FlyError> {
-        let mut line = String::with_capacity(row.len() * 14);
+        let mut line = Vec::with_capacity(row.len() * 17 + 1);
         for (i, v) in row.iter().enumerate() {
             if i > 0 {
-                line.push(',');
+                line.push(b',');
             }
-            // Formatted in place: no string per value.
-            let _ = std::fmt::Write::write_fmt(&mut line, format_args!("{v:.9e}"));
+            push_sci9(&mut line, *v);
         }
-        writeln!(self.out, "{line}").map_err(|source| FlyError::Write {
+        line.push(b'\n');
+        self.out.write_all(&line).map_err(|source| FlyError::Write {
             path: self.path.clone(),
             source,
         })
@@ -205,3 +293,70 @@ impl CsvRecorder {
 
 /// Standard gravity, for load factors in reports.
 pub const G0: f64 = G0_MPS2;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(v: f64) {
+        let mut out = Vec::new();
+        push_sci9(&mut out, v);
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            format!("{v:.9e}"),
+            "bits {:#x}",
+            v.to_bits()
+        );
+    }
+
+    /// `push_sci9` writes what `{:.9e}` writes: at edges (powers of ten, the ends of its
+    /// fast range, values that round up to the next power, ties, zeros, non-finite
+    /// values) and on random values over the whole range of doubles and over the range
+    /// flight records use.
+    #[test]
+    fn sci9_matches_the_standard_formatter() {
+        let mut edges = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-13,
+            1e31,
+            9.9999999995,
+            9.99999999949999,
+            0.5,
+            1.25,
+            123456789.05,
+            1234567890.5,
+            9999999999.5,
+        ];
+        for p in -30..40 {
+            let x = 10f64.powi(p);
+            edges.extend([x, x.next_up(), x.next_down(), -x, 9.9999999995 * x]);
+        }
+        for v in edges {
+            check(v);
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..300_000 {
+            check(f64::from_bits(next()));
+        }
+        for _ in 0..700_000 {
+            let r = next();
+            let mantissa = (r >> 11) as f64 / (1u64 << 53) as f64;
+            let exponent = (r % 60) as i32 - 20;
+            let sign = if r & 1024 == 0 { 1.0 } else { -1.0 };
+            check(sign * (1.0 + mantissa) * 10f64.powi(exponent));
+        }
+    }
+}

@@ -27,7 +27,9 @@
 //! diagnostics nobody reads inside a step (`FULL = false`): one code path, two builds.
 //! They also start stages 2 and 3 from an [`Anchor`] (exact conversions at a point within
 //! 200 m), which replaces the square roots, divisions, logarithm and exponential of the
-//! exact position and atmosphere by series that agree with them to rounding.
+//! exact position and atmosphere by series that agree with them to rounding. So do
+//! [`Simulation::evaluate`] and [`Simulation::kinematics`], the outputs and the
+//! autopilot's measurements, once the first step has made an anchor.
 
 use crate::aero::kinematics as kin;
 use crate::aero::{AeroCoefficients, AeroVar, AeroVars, ForceAxes};
@@ -936,17 +938,20 @@ impl<E: Environment> Simulation<E> {
         self.steps
     }
 
-    /// Evaluates the current state: the outputs at the current time.
+    /// Evaluates the current state: the outputs at the current time. Like the steps'
+    /// evaluations, it starts from the last steps' [`Anchor`] while that is near (the
+    /// exact conversions otherwise), so the outputs are the numbers the step integrated.
     pub fn evaluate(&mut self) -> Evaluation {
         let t = self.time_s();
         let inputs = self.inputs();
-        evaluate(
+        evaluate_impl::<E, true>(
             &self.model,
             &self.config,
             &self.environment,
             &inputs,
             t,
             &self.state,
+            self.anchor.as_ref(),
             &mut self.scratch,
         )
     }
@@ -960,7 +965,7 @@ impl<E: Environment> Simulation<E> {
             &self.gust,
             self.time_s(),
             &self.state.body,
-            None,
+            self.anchor.as_ref(),
             true,
         )
     }

@@ -48,7 +48,7 @@ use crate::autopilot::AutopilotGains;
 use crate::dds::{KeyedReader, KeyedWriter, Received, Writer};
 use crate::earth::Geodetic;
 use crate::federate::aircraft::{AircraftFederateError, FederateNode, NodeOptions};
-use crate::federate::entity::{AircraftEntity, EntityConfig, EntityError};
+use crate::federate::entity::{AircraftEntity, EntityConfig, EntityError, FrameRecords};
 use crate::federation::atmosphere::AtmosphereConfig;
 use crate::federation::mapping::EntityIdentity;
 use crate::federation::wire::{
@@ -917,30 +917,43 @@ impl Exercise {
     pub fn frame(&mut self) -> Result<Vec<String>, ExerciseError> {
         let t_s = self.time_s();
         let now_ns = self.start_ns + (self.frame_index * self.period_ns) as i64;
-        // 1. The aircraft (external inputs first, on DDS).
+        let csv_now = self.frame_index % self.csv_divider == 0;
+        // 1. The aircraft (external inputs first, on DDS), and their records (local
+        // aircraft: made by whichever core advanced them).
         let mut failed = Vec::new();
+        let mut records = Vec::with_capacity(self.backend.entities().len());
         match &mut self.backend {
             Backend::Local(v) => {
-                let errors: Vec<Option<crate::sim::StepError>> = match self.splitter.as_mut() {
-                    Some(s) => s.advance(v, self.frame_dt_s, now_ns),
+                let outcomes: Vec<super::split::Outcome> = match self.splitter.as_mut() {
+                    Some(s) => s.advance(v, self.frame_dt_s, now_ns, csv_now),
                     None => v
                         .iter_mut()
-                        .map(|e| e.advance(self.frame_dt_s, now_ns).err())
+                        .map(|e| Some(e.advance_and_record(self.frame_dt_s, now_ns, csv_now)))
                         .collect(),
                 };
-                let mut errors = errors.into_iter();
-                v.retain(|x| match errors.next().flatten() {
-                    None => true,
-                    Some(e) => {
+                let mut outcomes = outcomes.into_iter();
+                v.retain(|x| match outcomes.next().flatten() {
+                    Some(Ok(r)) => {
+                        records.push((x.identity.entity_id, r));
+                        true
+                    }
+                    Some(Err(e)) => {
                         failed.push(format!("{}: {e}", x.identity.marking.as_str()));
                         false
                     }
+                    None => unreachable!("aerofed internal bug: an aircraft was not advanced"),
                 });
             }
             Backend::Dds(d) => {
                 for f in d.node.frame(now_ns, self.frame_dt_s) {
                     failed.push(f.to_string());
                 }
+                records.extend(
+                    d.node
+                        .entities
+                        .iter()
+                        .map(|e| (e.identity.entity_id, e.records(now_ns, csv_now))),
+                );
             }
         }
         for f in &failed {
@@ -951,22 +964,19 @@ impl Exercise {
         // which writes them while this thread goes on with the frame).
         self.hand_over_records()?;
         // 2. Records of the local aircraft: recorded, observed, sampled.
-        let csv_now = self.frame_index % self.csv_divider == 0;
         let mut observations = Vec::with_capacity(self.tracked.len());
-        let mut records = Vec::with_capacity(self.backend.entities().len());
-        for e in self.backend.entities() {
-            let a = e.aircraft(now_ns);
-            let fd = e.flight_data(now_ns);
-            let row = csv_now.then(|| e.fly_row());
-            records.push((e.identity.entity_id, a, fd, row));
-        }
         let present: Vec<EntityIdentifier> = records.iter().map(|r| r.0).collect();
         for (id, t) in self.tracked.iter_mut() {
             if !t.external && !t.removed && !present.contains(id) {
                 t.removed = true;
             }
         }
-        for (id, a, fd, mut row) in records {
+        for (id, r) in records {
+            let FrameRecords {
+                aircraft: a,
+                flight_data: fd,
+                mut row,
+            } = r;
             observations.push(AircraftObservation::from_flight_data(&fd));
             if let Some(t) = self.tracked.get_mut(&id) {
                 t.observe(&fd, now_ns);

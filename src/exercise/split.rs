@@ -30,7 +30,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
-use crate::federate::entity::AircraftEntity;
+use crate::federate::entity::{AircraftEntity, FrameRecords};
 use crate::sim::StepError;
 
 /// One frame's work: the whole aircraft list, each aircraft's claim flag and result slot.
@@ -38,11 +38,15 @@ use crate::sim::StepError;
 struct Job {
     entities: *mut AircraftEntity,
     claimed: *const AtomicBool,
-    results: *mut Option<StepError>,
+    results: *mut Outcome,
     len: usize,
     frame_dt_s: f64,
     now_ns: i64,
+    row: bool,
 }
+
+/// What a frame did with one aircraft: its records, or the error of its step.
+pub type Outcome = Option<Result<FrameRecords, StepError>>;
 
 impl Job {
     /// Claims aircraft `i` (true: this thread advances it).
@@ -54,7 +58,7 @@ impl Job {
         !unsafe { &*self.claimed.add(i) }.swap(true, Ordering::AcqRel)
     }
 
-    /// Advances aircraft `i`, which this thread has claimed.
+    /// Advances aircraft `i`, which this thread has claimed, and makes its records.
     ///
     /// # Safety
     /// `i < len`, the job's buffers are alive, and this thread won [`Self::claim`] for
@@ -62,7 +66,7 @@ impl Job {
     unsafe fn advance(&self, i: usize) {
         // SAFETY: as documented: exclusive access to element `i` of both buffers.
         let (e, r) = unsafe { (&mut *self.entities.add(i), &mut *self.results.add(i)) };
-        *r = e.advance(self.frame_dt_s, self.now_ns).err();
+        *r = Some(e.advance_and_record(self.frame_dt_s, self.now_ns, self.row));
     }
 }
 
@@ -128,6 +132,7 @@ unsafe impl<W: Send> Send for Shared<W> {}
 const fn assert_send<T: Send>() {}
 const _: () = assert_send::<AircraftEntity>();
 const _: () = assert_send::<StepError>();
+const _: () = assert_send::<FrameRecords>();
 
 /// The helper thread and its hand-over slot (see the module docs).
 pub struct FrameSplitter<W: SideWork> {
@@ -135,7 +140,7 @@ pub struct FrameSplitter<W: SideWork> {
     thread: Option<JoinHandle<()>>,
     generation: u64,
     claimed: Vec<AtomicBool>,
-    results: Vec<Option<StepError>>,
+    results: Vec<Outcome>,
     /// Aircraft-frames the helper advanced.
     helper_aircraft_frames: u64,
     /// Side work is out (lent and not yet reclaimed).
@@ -171,15 +176,17 @@ impl<W: SideWork> FrameSplitter<W> {
         })
     }
 
-    /// Advances every aircraft over one frame (as [`AircraftEntity::advance`]), with the
-    /// helper thread; returns each aircraft's error, in order. The helper first finishes
-    /// any side work it holds.
+    /// Advances every aircraft over one frame and makes its records (as
+    /// [`AircraftEntity::advance_and_record`]), with the helper thread; returns each
+    /// aircraft's outcome, in order (every one is `Some`). The helper first finishes any
+    /// side work it holds.
     pub fn advance(
         &mut self,
         entities: &mut [AircraftEntity],
         frame_dt_s: f64,
         now_ns: i64,
-    ) -> Vec<Option<StepError>> {
+        row: bool,
+    ) -> Vec<Outcome> {
         let n = entities.len();
         self.claimed.clear();
         self.claimed.resize_with(n, || AtomicBool::new(false));
@@ -192,6 +199,7 @@ impl<W: SideWork> FrameSplitter<W> {
             len: n,
             frame_dt_s,
             now_ns,
+            row,
         };
         // SAFETY (see `Shared`): the helper is out of the last job (it finished it, or
         // the frame loop closed it before the helper entered).

@@ -76,6 +76,17 @@ pub struct InitialFlight {
     pub autopilot: bool,
 }
 
+/// One frame's records of an aircraft ([`AircraftEntity::records`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameRecords {
+    /// The `/fom/aircraft` sample.
+    pub aircraft: Aircraft,
+    /// The `/fom/flight_data` sample.
+    pub flight_data: FlightData,
+    /// The `fly` row (CSV frames only; its time column is the caller's to set).
+    pub row: Option<[f64; crate::fly::FLY_COLUMNS.len()]>,
+}
+
 /// What changed in an entity during a frame that the federation should hear about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FrameEvents {
@@ -288,6 +299,28 @@ impl AircraftEntity {
     /// The `fly` CSV row of the current state ([`crate::fly::FLY_COLUMNS`]).
     pub fn fly_row(&self) -> [f64; crate::fly::FLY_COLUMNS.len()] {
         crate::fly::fly_row(&self.sim, &self.last_eval)
+    }
+
+    /// This frame's records at frame time `now_ns`: the `/fom/aircraft` and
+    /// `/fom/flight_data` samples, and the `fly` row when `row` is set.
+    pub fn records(&self, now_ns: i64, row: bool) -> FrameRecords {
+        FrameRecords {
+            aircraft: self.aircraft(now_ns),
+            flight_data: self.flight_data(now_ns),
+            row: row.then(|| self.fly_row()),
+        }
+    }
+
+    /// [`Self::advance`], then [`Self::records`] of the new state: what an exercise does
+    /// with each of its aircraft every frame (on whichever core advances it).
+    pub fn advance_and_record(
+        &mut self,
+        frame_dt_s: f64,
+        now_ns: i64,
+        row: bool,
+    ) -> Result<FrameRecords, StepError> {
+        self.advance(frame_dt_s, now_ns)?;
+        Ok(self.records(now_ns, row))
     }
 
     /// A pilot input for this entity arrived at frame time `now_ns`.
