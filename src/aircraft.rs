@@ -293,17 +293,23 @@ impl VehicleModel {
                 Propulsion::DaveMl(e) => Some(e.model.new_state()),
                 Propulsion::None | Propulsion::Piston(_) => None,
             },
+            aero_hints: Default::default(),
+            engine_hints: Default::default(),
         }
     }
 }
 
-/// Working memory of a model's evaluation (the value slots of its DAVE-ML models). It
-/// holds no state that survives a step: any evaluation may use any scratch of the same
-/// model.
+/// Working memory of a model's evaluation (the value slots of its DAVE-ML models, the
+/// table searches' hints). Nothing in it changes a result: any evaluation may use any
+/// scratch of the same model.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     /// The aero model's slots.
     pub aero: Option<DaveState>,
     /// The propulsion model's slots.
     pub propulsion: Option<DaveState>,
+    /// Where the table aero model's breakpoint searches ended last time.
+    pub aero_hints: crate::aero::coefficients::LocateHints,
+    /// Where each piston engine's table searches ended last time.
+    pub engine_hints: [crate::propulsion::EngineHints; MAX_ENGINES],
 }

@@ -261,6 +261,20 @@ pub fn derivative(
     derivative_with(model, inputs, state, &piston::AirFactors::new(&inputs.air))
 }
 
+/// Where an engine's table searches ended last time (working memory: see
+/// [`crate::tables::Breakpoints::locate_hinted`]; it never changes a result).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EngineHints {
+    /// The engine tables' speed axis.
+    pub speed: u32,
+    /// The power map's manifold-pressure axis.
+    pub manifold_pressure: u32,
+    /// The propeller tables' advance-ratio axis.
+    pub advance_ratio: u32,
+    /// The propeller tables' blade-angle axis.
+    pub blade_angle: u32,
+}
+
 /// [`derivative`] with the air's factors computed by the caller, once for all the engines
 /// of an aircraft (`factors` must be `AirFactors::new(&inputs.air)`; the result is the same).
 #[inline]
@@ -270,18 +284,39 @@ pub fn derivative_with(
     state: &EngineState,
     factors: &piston::AirFactors,
 ) -> (EngineStateDerivative, EngineOutputs) {
+    derivative_hinted(model, inputs, state, factors, &mut EngineHints::default())
+}
+
+/// [`derivative_with`] with the table searches started from `hints` (updated): the same
+/// result, found faster when the engine's state moved little since the last evaluation.
+#[inline]
+pub fn derivative_hinted(
+    model: &PropulsionModel,
+    inputs: &EngineInputs,
+    state: &EngineState,
+    factors: &piston::AirFactors,
+    hints: &mut EngineHints,
+) -> (EngineStateDerivative, EngineOutputs) {
     let gov = &model.governor;
     let omega = state.omega_radps;
     let beta = state
         .blade_angle_rad
         .clamp(gov.fine_stop_rad, gov.feather_rad);
-    let eng =
-        model
-            .engine
-            .evaluate_with(inputs.throttle, inputs.running, omega, &inputs.air, factors);
-    let prop = model
-        .propeller
-        .loads(inputs.air.density_kgm3, inputs.v_axial_mps, omega, beta);
+    let eng = model.engine.evaluate_hinted(
+        inputs.throttle,
+        inputs.running,
+        omega,
+        &inputs.air,
+        factors,
+        hints,
+    );
+    let prop = model.propeller.loads_hinted(
+        inputs.air.density_kgm3,
+        inputs.v_axial_mps,
+        omega,
+        beta,
+        hints,
+    );
     let inertia = model.shaft_inertia_kgm2();
     let rates = gov.rates(
         inputs.prop_lever,

@@ -547,7 +547,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         vars.set(AeroVar::PitchTrim, controls.pitch_trim_rad);
         vars.set(AeroVar::Gear, controls.gear);
         coefficients = match &model.aero {
-            AeroModel::Table(t) => t.evaluate(&vars),
+            AeroModel::Table(t) => t.evaluate_hinted(&vars, &mut scratch.aero_hints),
             AeroModel::DaveMl(d) => match scratch.aero.as_mut() {
                 Some(st) => d.evaluate(st, &vars),
                 None => {
@@ -612,7 +612,13 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
                     &model.cg_m,
                 ),
             };
-            let (d, out) = crate::propulsion::derivative_with(pm, &ein, &es, &air_factors);
+            let (d, out) = crate::propulsion::derivative_hinted(
+                pm,
+                &ein,
+                &es,
+                &air_factors,
+                &mut scratch.engine_hints[i],
+            );
             aux_dot[k] = d.d_omega_radps2;
             aux_dot[k + 1] = d.d_blade_angle_radps;
             aux_dot[k + 2] = d.d_governor_integral_radps;

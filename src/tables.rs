@@ -175,6 +175,26 @@ impl Breakpoints {
         };
         (i, (x - v[i]) / (v[i + 1] - v[i]))
     }
+
+    /// [`Self::locate`] starting from the interval it found last time (`hint`, updated):
+    /// successive evaluations of a vehicle (the stages of a step, the next step) mostly
+    /// fall in the same interval, which two comparisons confirm. The result does not
+    /// depend on the hint: inside the set it is the unique `i` with
+    /// `v[i] <= x < v[i + 1]`; anywhere else (the ends, NaN) [`Self::locate`] decides.
+    #[inline]
+    pub fn locate_hinted(&self, x: f64, hint: &mut u32) -> (usize, f64) {
+        let v = &self.values;
+        let i = *hint as usize;
+        if i + 1 < v.len() {
+            let (a, b) = (v[i], v[i + 1]);
+            if a <= x && x < b {
+                return (i, (x - a) / (b - a));
+            }
+        }
+        let r = self.locate(x);
+        *hint = r.0 as u32;
+        r
+    }
 }
 
 /// A gridded table over 1 to [`MAX_DIMS`] shared breakpoint axes, last axis fastest.
@@ -459,10 +479,20 @@ mod tests {
             xs.extend(v.iter().map(|x| x.next_up()));
             xs.extend(v.iter().map(|x| x.next_down()));
             xs.extend([v[0] - 1.0, v[n - 1] + 1.0, f64::INFINITY, f64::NEG_INFINITY]);
-            for x in xs {
+            for &x in &xs {
                 assert_eq!(b.locate(x), reference(x), "x = {x} in a set of {n}");
             }
             assert!(b.locate(f64::NAN).1.is_nan());
+            // From every hint, the hinted search finds what the plain one finds.
+            for x in xs.iter().copied().chain([f64::NAN]) {
+                for h in 0..n as u32 + 1 {
+                    let mut hint = h;
+                    let (i, t) = b.locate_hinted(x, &mut hint);
+                    let (ri, rt) = b.locate(x);
+                    assert_eq!(i, ri, "x = {x}, hint {h}, set of {n}");
+                    assert_eq!(t.to_bits(), rt.to_bits(), "x = {x}, hint {h}, set of {n}");
+                }
+            }
         }
     }
 

@@ -295,6 +295,18 @@ impl Term {
 /// Most distinct (variable, breakpoint set) pairs a model locates once per evaluation.
 const MAX_LOCATORS: usize = 48;
 
+/// Where each breakpoint search of a [`TableAero`] ended last time
+/// ([`Breakpoints::locate_hinted`]): a vehicle's working memory, which makes the next
+/// evaluation's searches cheap and never changes their result.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LocateHints([u32; MAX_LOCATORS]);
+
+impl Default for LocateHints {
+    fn default() -> Self {
+        Self([0; MAX_LOCATORS])
+    }
+}
+
 /// A table-driven aerodynamic model: the sum of its terms.
 ///
 /// Built with [`TableAero::new`], which plans the evaluation: every distinct pair of
@@ -349,13 +361,20 @@ impl TableAero {
     /// The coefficients at `vars`. Allocates nothing.
     #[inline]
     pub fn evaluate(&self, vars: &AeroVars) -> AeroCoefficients {
+        self.evaluate_hinted(vars, &mut LocateHints::default())
+    }
+
+    /// [`Self::evaluate`] with the breakpoint searches started from `hints` (updated):
+    /// the same coefficients, found faster when the variables moved little.
+    #[inline]
+    pub fn evaluate_hinted(&self, vars: &AeroVars, hints: &mut LocateHints) -> AeroCoefficients {
         // The located cells live on the stack in an array just large enough (zeroing
         // a 48-entry array on every call cost more than a small model's arithmetic).
         match self.locators.len() {
-            0 => self.evaluate_located::<0>(vars),
-            1..=8 => self.evaluate_located::<8>(vars),
-            9..=16 => self.evaluate_located::<16>(vars),
-            17..=MAX_LOCATORS => self.evaluate_located::<MAX_LOCATORS>(vars),
+            0 => self.evaluate_located::<0>(vars, hints),
+            1..=8 => self.evaluate_located::<8>(vars, hints),
+            9..=16 => self.evaluate_located::<16>(vars, hints),
+            17..=MAX_LOCATORS => self.evaluate_located::<MAX_LOCATORS>(vars, hints),
             _ => {
                 let mut acc = [0.0; 6];
                 for t in &self.terms {
@@ -377,11 +396,15 @@ impl TableAero {
 
     /// [`Self::evaluate`] with at most `N` locators.
     #[inline]
-    fn evaluate_located<const N: usize>(&self, vars: &AeroVars) -> AeroCoefficients {
-        let mut acc = [0.0; 6];
+    fn evaluate_located<const N: usize>(
+        &self,
+        vars: &AeroVars,
+        hints: &mut LocateHints,
+    ) -> AeroCoefficients {
+        let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut located = [(0usize, 0.0f64); N];
-        for (cell, (var, bp)) in located.iter_mut().zip(&self.locators) {
-            *cell = bp.locate(vars.get(*var));
+        for ((cell, (var, bp)), hint) in located.iter_mut().zip(&self.locators).zip(&mut hints.0) {
+            *cell = bp.locate_hinted(vars.get(*var), hint);
         }
         for (t, axes) in self.terms.iter().zip(&self.term_axes) {
             let mut v = match &t.value {
@@ -407,9 +430,22 @@ impl TableAero {
             for f in t.factors.iter().flatten() {
                 v *= vars.get(*f);
             }
-            acc[t.coefficient as usize] += v;
+            // Six accumulators in registers, not an array indexed by the coefficient:
+            // through memory every term waited for the last store (store forwarding).
+            // The sums are formed in the same order either way.
+            match t.coefficient {
+                Coefficient::Force0 => a0 += v,
+                Coefficient::Force1 => a1 += v,
+                Coefficient::Force2 => a2 += v,
+                Coefficient::Cl => a3 += v,
+                Coefficient::Cm => a4 += v,
+                Coefficient::Cn => a5 += v,
+            }
         }
-        Self::coefficients(acc)
+        AeroCoefficients {
+            force: [a0, a1, a2],
+            moment: [a3, a4, a5],
+        }
     }
 
     /// True when some term depends on `v` (as a table input or a factor).

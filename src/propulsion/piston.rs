@@ -468,6 +468,22 @@ impl PistonEngine {
         air: &AirState,
         factors: &AirFactors,
     ) -> PistonOutputs {
+        let mut hints = super::EngineHints::default();
+        self.evaluate_hinted(throttle, running, omega_radps, air, factors, &mut hints)
+    }
+
+    /// [`Self::evaluate_with`] with the table searches started from `hints` (updated;
+    /// the result is the same).
+    #[inline]
+    pub fn evaluate_hinted(
+        &self,
+        throttle: f64,
+        running: bool,
+        omega_radps: f64,
+        air: &AirState,
+        factors: &AirFactors,
+        hints: &mut super::EngineHints,
+    ) -> PistonOutputs {
         let sqrt_t = factors.sqrt_t0_over_t;
         let map = self
             .throttle
@@ -475,14 +491,14 @@ impl PistonEngine {
         let k = self.mep_to_torque();
         let w = omega_radps.abs();
         // One speed search for both tables (they share the speed axis).
-        let (i, t) = self.friction_mep.axes()[0].locate(w);
+        let (i, t) = self.friction_mep.axes()[0].locate_hinted(w, &mut hints.speed);
         let fmep = super::lerp(self.friction_mep.data(), i, t);
         let sign = regularised_sign(omega_radps, self.reg_speed_radps);
         let q_loss = ((air.pressure_pa - map).max(0.0) + fmep) * k * sign;
         // A shaft turning backwards does not fire.
         if running && omega_radps > 0.0 {
             let map_axis = &self.power_map.axes()[1];
-            let (j, u) = map_axis.locate(map);
+            let (j, u) = map_axis.locate_hinted(map, &mut hints.manifold_pressure);
             let p_map = super::bilerp(self.power_map.data(), map_axis.len(), i, t, j, u);
             let gross = (p_map + (P0_PA - map + fmep) * k * w) * factors.charge_temperature_factor;
             PistonOutputs {

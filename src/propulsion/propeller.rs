@@ -189,8 +189,24 @@ impl Propeller {
     /// search serves both tables).
     #[inline]
     pub fn coefficients(&self, advance_ratio: f64, blade_angle_rad: f64) -> (f64, f64) {
-        let (i, tx) = self.ct.axes()[0].locate(advance_ratio);
-        let (j, ty) = self.ct.axes()[1].locate(blade_angle_rad);
+        self.coefficients_hinted(
+            advance_ratio,
+            blade_angle_rad,
+            &mut super::EngineHints::default(),
+        )
+    }
+
+    /// [`Self::coefficients`] with the cell search started from `hints` (updated; the
+    /// result is the same).
+    #[inline]
+    pub fn coefficients_hinted(
+        &self,
+        advance_ratio: f64,
+        blade_angle_rad: f64,
+        hints: &mut super::EngineHints,
+    ) -> (f64, f64) {
+        let (i, tx) = self.ct.axes()[0].locate_hinted(advance_ratio, &mut hints.advance_ratio);
+        let (j, ty) = self.ct.axes()[1].locate_hinted(blade_angle_rad, &mut hints.blade_angle);
         let nb = self.ct.axes()[1].len();
         (
             super::bilerp(self.ct.data(), nb, i, tx, j, ty),
@@ -208,13 +224,34 @@ impl Propeller {
         omega_radps: f64,
         blade_angle_rad: f64,
     ) -> PropellerLoads {
+        let mut hints = super::EngineHints::default();
+        self.loads_hinted(
+            density_kgm3,
+            v_axial_mps,
+            omega_radps,
+            blade_angle_rad,
+            &mut hints,
+        )
+    }
+
+    /// [`Self::loads`] with the table searches started from `hints` (updated; the result
+    /// is the same).
+    #[inline]
+    pub fn loads_hinted(
+        &self,
+        density_kgm3: f64,
+        v_axial_mps: f64,
+        omega_radps: f64,
+        blade_angle_rad: f64,
+        hints: &mut super::EngineHints,
+    ) -> PropellerLoads {
         let d = self.diameter_m;
         let n = omega_radps.max(0.0) / (2.0 * PI);
         let v = v_axial_mps.max(0.0);
         let d4 = d * d * d * d;
         if v < self.j_max * n * d {
             let j = v / (n * d);
-            let (ct, cp) = self.coefficients(j, blade_angle_rad);
+            let (ct, cp) = self.coefficients_hinted(j, blade_angle_rad, hints);
             let rn2 = density_kgm3 * n * n;
             PropellerLoads {
                 thrust_n: ct * rn2 * d4,
@@ -224,7 +261,7 @@ impl Propeller {
                 cp,
             }
         } else {
-            let (ct, cp) = self.coefficients(self.j_max, blade_angle_rad);
+            let (ct, cp) = self.coefficients_hinted(self.j_max, blade_angle_rad, hints);
             let n_eff = v / (self.j_max * d);
             let rn2 = density_kgm3 * n_eff * n_eff;
             let sign = super::piston::regularised_sign(omega_radps, self.reg_speed_radps);
