@@ -332,6 +332,15 @@ impl GearModel {
         &self.contacts
     }
 
+    /// Whether no contact can touch level ground with the CG `height_m` above it, the CG
+    /// at `cg_m` from the structural origin: every contact is within `reach + |cg|` of
+    /// the CG. [`evaluate`] then returns [`GearOutputs::airborne`], so a caller may skip
+    /// it.
+    #[inline]
+    pub fn clear_of_level_ground(&self, height_m: f64, cg_m: &Vector3<f64>) -> bool {
+        height_m > self.reach_m + cg_m.norm()
+    }
+
     /// Regularisation speed `ε` of the friction, m/s (see the creep bound).
     pub fn creep_speed_mps(&self) -> f64 {
         self.creep_speed_mps
@@ -406,6 +415,16 @@ pub struct GearOutputs {
 }
 
 impl GearOutputs {
+    /// The outputs with no contact touching: no force, nothing compressed.
+    pub fn airborne(model: &GearModel) -> Self {
+        Self {
+            f_body_n: Vector3::zeros(),
+            m_body_nm: Vector3::zeros(),
+            contacts: [ContactOutput::default(); MAX_CONTACTS],
+            count: model.contacts.len(),
+        }
+    }
+
     /// Whether any wheel carries weight.
     pub fn weight_on_wheels(&self) -> bool {
         self.contacts[..self.count]
@@ -447,12 +466,7 @@ pub fn evaluate<T: Terrain + ?Sized>(
     terrain: &T,
     inp: &GearInputs,
 ) -> GearOutputs {
-    let mut out = GearOutputs {
-        f_body_n: Vector3::zeros(),
-        m_body_nm: Vector3::zeros(),
-        contacts: [ContactOutput::default(); MAX_CONTACTS],
-        count: model.contacts.len(),
-    };
+    let mut out = GearOutputs::airborne(model);
     let c_n2b = &inp.c_ned_to_body;
     let level = terrain.level_elevation_m();
     let cos_lat = if level.is_none() {
@@ -462,7 +476,7 @@ pub fn evaluate<T: Terrain + ?Sized>(
     };
     // High above level ground no contact can touch: |r| <= reach + |cg|.
     if let Some(e) = level
-        && inp.cg_height_m - e > model.reach_m + inp.cg_m.norm()
+        && model.clear_of_level_ground(inp.cg_height_m - e, &inp.cg_m)
     {
         return out;
     }

@@ -664,7 +664,15 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     let mut f_gear_body_n = Vector3::zeros();
     let mut m_gear_body_nm = Vector3::zeros();
     let mut gear_out = None;
-    if let Some(g) = &model.gear {
+    if let Some(g) = &model.gear
+        && g.clear_of_level_ground(pos.alt_m - cfg.terrain_elevation_m, &model.cg_m)
+    {
+        // High above the (flat) terrain: what `gear::evaluate` would return, without
+        // building its inputs.
+        if FULL {
+            gear_out = Some(crate::gear::GearOutputs::airborne(g));
+        }
+    } else if let Some(g) = &model.gear {
         let c_ned_to_body = c_ecef_to_body * c_ecef_to_ned.transpose();
         let terrain = crate::gear::FlatTerrain {
             elevation_m: cfg.terrain_elevation_m,
