@@ -996,7 +996,7 @@ fn model_check(path: &Path, cg_pct_mac: Option<f64>) -> Result<ExitCode> {
     );
     let aero = match &m.aero {
         aerofed::aircraft::AeroModel::None => "none".to_string(),
-        aerofed::aircraft::AeroModel::Table(t) => format!("{} table terms", t.terms.len()),
+        aerofed::aircraft::AeroModel::Table(t) => format!("{} table terms", t.terms().len()),
         aerofed::aircraft::AeroModel::DaveMl(d) => format!("DAVE-ML {}", d.model.name()),
     };
     println!(

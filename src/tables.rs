@@ -278,6 +278,31 @@ impl GriddedTable {
         &self.data
     }
 
+    /// The data, shared (a clone costs a reference count).
+    pub(crate) fn shared_data(&self) -> Arc<[f64]> {
+        self.data.clone()
+    }
+
+    /// The step in `data` from a corner of a cell to the next corner along each axis:
+    /// the axis's stride, or 0 for an axis of one breakpoint (as the interpolations
+    /// step).
+    pub(crate) fn corner_steps(&self) -> [usize; MAX_DIMS] {
+        let mut s = [0; MAX_DIMS];
+        for (k, step) in s.iter_mut().enumerate().take(self.axes.len()) {
+            *step = if self.axes[k].len() > 1 {
+                self.strides[k]
+            } else {
+                0
+            };
+        }
+        s
+    }
+
+    /// The strides of the axes in `data`.
+    pub(crate) fn strides(&self) -> &[usize] {
+        &self.strides
+    }
+
     /// Multilinear interpolation at `x` (one value per axis, in axis order), clamped at
     /// the table edges. Allocates nothing.
     ///

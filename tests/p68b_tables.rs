@@ -87,7 +87,7 @@ fn planned_evaluation_equals_term_by_term() {
             v.set(AeroVar::Aileron, 0.05);
             let planned = aero.evaluate(&v);
             let mut sum = [0.0; 6];
-            for t in &aero.terms {
+            for t in aero.terms() {
                 sum[t.coefficient as usize] += t.evaluate(&v);
             }
             for k in 0..3 {

@@ -318,19 +318,68 @@ pub struct TableAero {
     /// Axes of the force coefficients.
     pub force_axes: ForceAxes,
     /// The terms, in file order.
-    pub terms: Vec<Term>,
+    terms: Vec<Term>,
     /// Distinct (variable, breakpoints) pairs to locate.
     locators: Vec<(AeroVar, Arc<Breakpoints>)>,
-    /// Per term: the locator of each table axis (unused for constant terms).
-    term_axes: Vec<[u8; MAX_DIMS]>,
+    /// Per term, what its evaluation reads, in one place.
+    planned: Vec<Planned>,
+}
+
+/// A term as [`TableAero::evaluate`] works it: its shape with the table's data, the
+/// locators of its axes and the steps between cell corners resolved when the model is
+/// built, so an evaluation follows no pointers and tests no lengths.
+#[derive(Debug, Clone, PartialEq)]
+struct Planned {
+    shape: Shape,
+    coefficient: Coefficient,
+    /// The factors' variables, [`ONE`] where there is none.
+    factors: [u8; MAX_FACTORS],
+}
+
+/// Index of a slot that holds 1.0 after the variables (a missing factor).
+const ONE: u8 = AeroVar::COUNT as u8;
+
+/// A planned term's value: the interpolations of [`GriddedTable`] for one, two and three
+/// axes, written out with the same arithmetic in the same order (so the same numbers).
+#[derive(Debug, Clone, PartialEq)]
+enum Shape {
+    Constant(f64),
+    /// One axis: its locator.
+    T1 {
+        data: Arc<[f64]>,
+        ax: u8,
+    },
+    /// Two axes: locators, the first axis's stride and the corner steps.
+    T2 {
+        data: Arc<[f64]>,
+        ax: [u8; 2],
+        sx: usize,
+        inx: usize,
+        jn: usize,
+    },
+    /// Three axes: locators, the strides and the corner steps.
+    T3 {
+        data: Arc<[f64]>,
+        ax: [u8; 3],
+        sx: usize,
+        sy: usize,
+        ix: usize,
+        iy: usize,
+        iz: usize,
+    },
+    /// More axes: the term's table interpolates (term index, locators).
+    General {
+        term: usize,
+        ax: [u8; MAX_DIMS],
+    },
 }
 
 impl TableAero {
     /// A model of these terms, with its evaluation planned (see the type docs).
     pub fn new(force_axes: ForceAxes, terms: Vec<Term>) -> Self {
         let mut locators: Vec<(AeroVar, Arc<Breakpoints>)> = Vec::new();
-        let mut term_axes = Vec::with_capacity(terms.len());
-        for t in &terms {
+        let mut planned = Vec::with_capacity(terms.len());
+        for (ti, t) in terms.iter().enumerate() {
             let mut axes = [0u8; MAX_DIMS];
             if let TermValue::Table { table, inputs } = &t.value {
                 for k in 0..table.dims() {
@@ -348,14 +397,55 @@ impl TableAero {
                     axes[k] = idx.min(u8::MAX as usize) as u8;
                 }
             }
-            term_axes.push(axes);
+            let shape = match &t.value {
+                TermValue::Constant(c) => Shape::Constant(*c),
+                TermValue::Table { table, .. } => {
+                    let data = table.shared_data();
+                    let steps = table.corner_steps();
+                    let strides = table.strides();
+                    match table.dims() {
+                        1 => Shape::T1 { data, ax: axes[0] },
+                        2 => Shape::T2 {
+                            data,
+                            ax: [axes[0], axes[1]],
+                            sx: strides[0],
+                            inx: steps[0],
+                            jn: steps[1],
+                        },
+                        3 => Shape::T3 {
+                            data,
+                            ax: [axes[0], axes[1], axes[2]],
+                            sx: strides[0],
+                            sy: strides[1],
+                            ix: steps[0],
+                            iy: steps[1],
+                            iz: steps[2],
+                        },
+                        _ => Shape::General { term: ti, ax: axes },
+                    }
+                }
+            };
+            let mut factors = [ONE; MAX_FACTORS];
+            for (slot, f) in factors.iter_mut().zip(t.factors.iter().flatten()) {
+                *slot = *f as u8;
+            }
+            planned.push(Planned {
+                shape,
+                coefficient: t.coefficient,
+                factors,
+            });
         }
         Self {
             force_axes,
             terms,
             locators,
-            term_axes,
+            planned,
         }
+    }
+
+    /// The terms, in file order.
+    pub fn terms(&self) -> &[Term] {
+        &self.terms
     }
 
     /// The coefficients at `vars`. Allocates nothing.
@@ -406,34 +496,73 @@ impl TableAero {
         for ((cell, (var, bp)), hint) in located.iter_mut().zip(&self.locators).zip(&mut hints.0) {
             *cell = bp.locate_hinted(vars.get(*var), hint);
         }
-        for (t, axes) in self.terms.iter().zip(&self.term_axes) {
-            let mut v = match &t.value {
-                TermValue::Constant(c) => *c,
-                TermValue::Table { table, .. } => {
-                    // The term's axes were checked against the table's when the model
-                    // was built: dispatch on the dimension directly.
-                    let c = |k: usize| located[axes[k] as usize];
-                    match table.dims() {
-                        1 => table.interp1(c(0)),
-                        2 => table.interp2(c(0), c(1)),
-                        3 => table.interp3(c(0), c(1), c(2)),
-                        n => {
-                            let mut cells = [(0usize, 0.0f64); MAX_DIMS];
-                            for (k, cell) in cells.iter_mut().enumerate().take(n) {
-                                *cell = c(k);
-                            }
-                            table.interpolate(&cells[..n])
-                        }
+        // The variables and a 1.0 for missing factors (multiplying by it is exact).
+        let mut x = [1.0; AeroVar::COUNT + 1];
+        x[..AeroVar::COUNT].copy_from_slice(&vars.0);
+        for p in &self.planned {
+            let c = |k: u8| located[k as usize];
+            let mut v = match &p.shape {
+                Shape::Constant(c) => *c,
+                Shape::T1 { data: d, ax } => {
+                    let (i, t) = c(*ax);
+                    if t == 0.0 {
+                        d[i]
+                    } else {
+                        d[i] + t * (d[i + 1] - d[i])
                     }
                 }
+                Shape::T2 {
+                    data: d,
+                    ax,
+                    sx,
+                    inx,
+                    jn,
+                } => {
+                    let ((i, tx), (j, ty)) = (c(ax[0]), c(ax[1]));
+                    let k = i * sx + j;
+                    let a = d[k] + ty * (d[k + jn] - d[k]);
+                    let b = d[k + inx] + ty * (d[k + inx + jn] - d[k + inx]);
+                    a + tx * (b - a)
+                }
+                Shape::T3 {
+                    data: d,
+                    ax,
+                    sx,
+                    sy,
+                    ix,
+                    iy,
+                    iz,
+                } => {
+                    let ((i, tx), (j, ty), (l, tz)) = (c(ax[0]), c(ax[1]), c(ax[2]));
+                    let k = i * sx + j * sy + l;
+                    let lerp = |k: usize| d[k] + tz * (d[k + iz] - d[k]);
+                    let a0 = lerp(k);
+                    let a1 = lerp(k + iy);
+                    let b0 = lerp(k + ix);
+                    let b1 = lerp(k + ix + iy);
+                    let a = a0 + ty * (a1 - a0);
+                    let b = b0 + ty * (b1 - b0);
+                    a + tx * (b - a)
+                }
+                Shape::General { term, ax } => {
+                    let TermValue::Table { table, .. } = &self.terms[*term].value else {
+                        unreachable!("aerofed internal bug: a general shape plans a table")
+                    };
+                    let n = table.dims();
+                    let mut cells = [(0usize, 0.0f64); MAX_DIMS];
+                    for (cell, &a) in cells.iter_mut().zip(ax).take(n) {
+                        *cell = c(a);
+                    }
+                    table.interpolate(&cells[..n])
+                }
             };
-            for f in t.factors.iter().flatten() {
-                v *= vars.get(*f);
+            for &f in &p.factors {
+                v *= x[f as usize];
             }
             // Six accumulators in registers, not an array indexed by the coefficient:
             // through memory every term waited for the last store (store forwarding).
             // The sums are formed in the same order either way.
-            match t.coefficient {
+            match p.coefficient {
                 Coefficient::Force0 => a0 += v,
                 Coefficient::Force1 => a1 += v,
                 Coefficient::Force2 => a2 += v,
@@ -514,5 +643,147 @@ mod tests {
         assert!((c.force[2] - (0.7 + 0.04)).abs() < 1e-15);
         assert_eq!(c.moment[1], -0.5);
         assert!(aero.uses(AeroVar::QHat) && aero.uses(AeroVar::Alpha) && !aero.uses(AeroVar::Beta));
+    }
+
+    /// The planned evaluation gives, bit for bit, the sum of [`Term::evaluate`] in file
+    /// order: tables of one to four axes, axes of a single breakpoint, shared and unshared
+    /// breakpoint sets, factors with gaps, inside and outside the tables' ranges, from
+    /// fresh and from used hints.
+    #[test]
+    fn planned_evaluation_is_the_terms_sum() {
+        let bp = |name: &str, v: Vec<f64>| Arc::new(Breakpoints::new(name, v).unwrap());
+        let alpha = bp("alpha", vec![-0.3, -0.1, 0.0, 0.05, 0.1, 0.2, 0.4]);
+        let beta = bp("beta", vec![-0.2, 0.0, 0.2]);
+        let single = bp("flap", vec![0.3]);
+        let mach = bp("mach", vec![0.0, 0.5, 0.9]);
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut table = |name: &str, axes: Vec<Arc<Breakpoints>>| {
+            let n: usize = axes.iter().map(|a| a.len()).product();
+            GriddedTable::new(name, axes, (0..n).map(|_| rnd()).collect()).unwrap()
+        };
+        let inputs = |v: &[AeroVar]| {
+            let mut i = [AeroVar::Alpha; MAX_DIMS];
+            i[..v.len()].copy_from_slice(v);
+            i
+        };
+        use AeroVar::*;
+        type Spec = (
+            Coefficient,
+            GriddedTable,
+            Vec<AeroVar>,
+            [Option<AeroVar>; 3],
+        );
+        let specs: Vec<Spec> = vec![
+            (
+                Coefficient::Force2,
+                table("a", vec![alpha.clone()]),
+                vec![Alpha],
+                [None; 3],
+            ),
+            (
+                Coefficient::Force2,
+                table("s", vec![single.clone()]),
+                vec![Flap],
+                [Some(QHat), None, None],
+            ),
+            (
+                Coefficient::Force0,
+                table("ab", vec![alpha.clone(), beta.clone()]),
+                vec![Alpha, Beta],
+                [None, Some(Elevator), Some(Gear)],
+            ),
+            (
+                Coefficient::Cm,
+                table("as", vec![alpha.clone(), single.clone()]),
+                vec![Alpha, Flap],
+                [Some(Elevator); 3],
+            ),
+            (
+                Coefficient::Cm,
+                table("sa", vec![single.clone(), alpha.clone()]),
+                vec![Flap, Alpha],
+                [None; 3],
+            ),
+            (
+                Coefficient::Cl,
+                table("abm", vec![alpha.clone(), beta.clone(), mach.clone()]),
+                vec![Alpha, Beta, Mach],
+                [Some(PHat), None, None],
+            ),
+            (
+                Coefficient::Cn,
+                table("asm", vec![alpha.clone(), single.clone(), mach.clone()]),
+                vec![Alpha, Flap, Mach],
+                [None; 3],
+            ),
+            (
+                Coefficient::Force1,
+                table(
+                    "abms",
+                    vec![alpha.clone(), beta.clone(), mach.clone(), single.clone()],
+                ),
+                vec![Alpha, Beta, Mach, Flap],
+                [Some(RHat), None, None],
+            ),
+            // The same breakpoints on another variable: a locator of its own.
+            (
+                Coefficient::Force1,
+                table("b_as_alpha", vec![alpha.clone()]),
+                vec![Beta],
+                [None; 3],
+            ),
+        ];
+        let mut terms: Vec<Term> = specs
+            .into_iter()
+            .map(|(coefficient, table, vars, factors)| Term {
+                coefficient,
+                value: TermValue::Table {
+                    table,
+                    inputs: inputs(&vars),
+                },
+                factors,
+                label: String::new(),
+            })
+            .collect();
+        terms.insert(
+            3,
+            Term {
+                coefficient: Coefficient::Force0,
+                value: TermValue::Constant(0.025),
+                factors: [None, Some(Tas), None],
+                label: String::new(),
+            },
+        );
+        let aero = TableAero::new(ForceAxes::Wind, terms.clone());
+        let mut hints = LocateHints::default();
+        for k in 0..20_000 {
+            let mut v = AeroVars::default();
+            for x in v.0.iter_mut() {
+                *x = rnd() * if k % 7 == 0 { 3.0 } else { 0.8 };
+            }
+            let mut want = [0.0; 6];
+            for t in &terms {
+                want[t.coefficient as usize] += t.evaluate(&v);
+            }
+            let got = if k % 2 == 0 {
+                aero.evaluate_hinted(&v, &mut hints)
+            } else {
+                aero.evaluate(&v)
+            };
+            let got: Vec<u64> = got
+                .force
+                .iter()
+                .chain(&got.moment)
+                .map(|x| x.to_bits())
+                .collect();
+            let want: Vec<u64> = want.iter().map(|x| x.to_bits()).collect();
+            assert_eq!(got, want, "at {:?}", v.0);
+        }
     }
 }

@@ -619,7 +619,7 @@ times = ["q_hat"]
         let AeroModel::Table(a) = &v.aero else {
             panic!()
         };
-        assert_eq!(a.terms.len(), 2);
+        assert_eq!(a.terms().len(), 2);
         let mut vars = crate::aero::AeroVars::default();
         vars.set(AeroVar::Alpha, 5f64.to_radians());
         assert!((a.evaluate(&vars).force[2] - 0.55).abs() < 1e-12);
