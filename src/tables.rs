@@ -191,6 +191,13 @@ impl Breakpoints {
                 return (i, (x - a) / (b - a));
             }
         }
+        self.locate_and_hint(x, hint)
+    }
+
+    /// The miss path of [`Self::locate_hinted`], kept out of line so the hit path stays
+    /// small where it is inlined.
+    #[inline(never)]
+    fn locate_and_hint(&self, x: f64, hint: &mut u32) -> (usize, f64) {
         let r = self.locate(x);
         *hint = r.0 as u32;
         r
