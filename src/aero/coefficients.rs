@@ -159,17 +159,25 @@ impl AeroVar {
     }
 }
 
-/// The values of every [`AeroVar`] at one evaluation, indexed by the variable.
+/// The values of every [`AeroVar`] at one evaluation, indexed by the variable (all 0
+/// by default). One slot more, always 1.0, stands for a term's missing factor.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AeroVars(pub [f64; AeroVar::COUNT]);
+pub struct AeroVars([f64; AeroVar::COUNT + 1]);
 
 impl Default for AeroVars {
     fn default() -> Self {
-        Self([0.0; AeroVar::COUNT])
+        let mut v = [0.0; AeroVar::COUNT + 1];
+        v[ONE as usize] = 1.0;
+        Self(v)
     }
 }
 
 impl AeroVars {
+    /// The values, in [`AeroVar::ALL`] order.
+    pub fn values(&self) -> &[f64] {
+        &self.0[..AeroVar::COUNT]
+    }
+
     /// The value of a variable.
     #[inline]
     pub fn get(&self, v: AeroVar) -> f64 {
@@ -496,9 +504,9 @@ impl TableAero {
         for ((cell, (var, bp)), hint) in located.iter_mut().zip(&self.locators).zip(&mut hints.0) {
             *cell = bp.locate_hinted(vars.get(*var), hint);
         }
-        // The variables and a 1.0 for missing factors (multiplying by it is exact).
-        let mut x = [1.0; AeroVar::COUNT + 1];
-        x[..AeroVar::COUNT].copy_from_slice(&vars.0);
+        // The variables, and 1.0 in slot `ONE` for missing factors (multiplying by it is
+        // exact).
+        let x = &vars.0;
         for p in &self.planned {
             let c = |k: u8| located[k as usize];
             let mut v = match &p.shape {
@@ -764,7 +772,7 @@ mod tests {
         let mut hints = LocateHints::default();
         for k in 0..20_000 {
             let mut v = AeroVars::default();
-            for x in v.0.iter_mut() {
+            for x in v.0[..AeroVar::COUNT].iter_mut() {
                 *x = rnd() * if k % 7 == 0 { 3.0 } else { 0.8 };
             }
             let mut want = [0.0; 6];
@@ -783,7 +791,7 @@ mod tests {
                 .map(|x| x.to_bits())
                 .collect();
             let want: Vec<u64> = want.iter().map(|x| x.to_bits()).collect();
-            assert_eq!(got, want, "at {:?}", v.0);
+            assert_eq!(got, want, "at {:?}", v.values());
         }
     }
 }
