@@ -95,6 +95,10 @@ const SHORT_SET: usize = 32;
 pub struct Breakpoints {
     name: String,
     values: Box<[f64]>,
+    /// `(n − 1) / (last − first)` for an evenly spaced set (every interval within 1 % of
+    /// the mean), whose interval [`Self::locate`] then computes instead of searching;
+    /// 0 otherwise.
+    inv_step: f64,
 }
 
 impl Breakpoints {
@@ -117,9 +121,20 @@ impl Breakpoints {
                 });
             }
         }
+        let n = values.len();
+        let inv_step = if n >= 3 {
+            let mean = (values[n - 1] - values[0]) / (n - 1) as f64;
+            let even = values
+                .windows(2)
+                .all(|w| ((w[1] - w[0]) - mean).abs() <= 0.01 * mean);
+            if even { 1.0 / mean } else { 0.0 }
+        } else {
+            0.0
+        };
         Ok(Self {
             name,
             values: values.into_boxed_slice(),
+            inv_step,
         })
     }
 
@@ -145,7 +160,7 @@ impl Breakpoints {
     /// Values below the first breakpoint give `(0, 0.0)` and values above the last give
     /// `(n - 2, 1.0)`: the table is clamped, never extrapolated. A single-point set gives
     /// `(0, 0.0)` for every finite `x`. NaN gives `(0, NaN)`, so the result is NaN.
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, x: f64) -> (usize, f64) {
         let v = &self.values;
         let n = v.len();
@@ -165,7 +180,21 @@ impl Breakpoints {
         // v[0] < x < v[n-1]: i is the number of inner breakpoints v[1..n-1] at or below
         // x. Short sets count them (branch-free, vectorised: no chain of dependent loads
         // as in a binary search); long ones search.
-        let i = if n <= SHORT_SET {
+        let i = if self.inv_step > 0.0 {
+            // Evenly spaced: the interval from the spacing, then corrected (by at most one
+            // step, as the spacing is even to 1 %) to the one with v[i] <= x < v[i + 1].
+            // x > v[0], so the guess is >= 0 (and the casts saturate anyway: a guess
+            // past the end is clamped to the last interval).
+            let mut i = (((x - v[0]) * self.inv_step) as i64 as usize).min(n - 2);
+            // Both loops stop inside: v[0] < x < v[n - 1].
+            while i > 0 && x < v[i] {
+                i -= 1;
+            }
+            while i + 2 < n && x >= v[i + 1] {
+                i += 1;
+            }
+            i
+        } else if n <= SHORT_SET {
             v[1..n - 1]
                 .iter()
                 .map(|&b| usize::from(b <= x))
@@ -493,9 +522,27 @@ mod tests {
                 .map(|i| (i as f64).powi(2) * 0.37 - 5.0 + (i % 3) as f64 * 0.01)
                 .collect()
         };
-        for n in [2, 3, 7, SHORT_SET - 1, SHORT_SET, SHORT_SET + 1, 200] {
-            let v = uneven(n);
+        // Evenly spaced sets (computed intervals), some only to within the 1 % allowed.
+        let even = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    -0.35
+                        + i as f64 * 0.0605
+                        + if n % 2 == 0 {
+                            0.0
+                        } else {
+                            (i % 2) as f64 * 3e-4
+                        }
+                })
+                .collect()
+        };
+        let sets = [2, 3, 7, SHORT_SET - 1, SHORT_SET, SHORT_SET + 1, 200]
+            .into_iter()
+            .flat_map(|n| [(uneven(n), false), (even(n), n >= 3)]);
+        for (v, computed) in sets {
+            let n = v.len();
             let b = Breakpoints::new("x", v.clone()).unwrap();
+            assert_eq!(b.inv_step > 0.0, computed, "set of {n}");
             let reference = |x: f64| -> (usize, f64) {
                 if x <= v[0] {
                     return (0, 0.0);
