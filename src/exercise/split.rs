@@ -15,8 +15,9 @@
 //! Between frames the frame loop can also lend the helper one piece of **side work**
 //! ([`FrameSplitter::lend`], [`FrameSplitter::reclaim`]): fast mode lends it the writing
 //! of the last frame's records, so that the recording is compressed and the CSV rows
-//! are formatted while the frame loop runs the scripts and builds the next records, the
-//! part of a frame that is not split. The helper does lent work before it claims
+//! are formatted while the frame loop runs the scripts and keeps its books, the part of
+//! a frame that is not split (each aircraft's records are made by whichever thread
+//! advanced it). The helper does lent work before it claims
 //! aircraft, so side work left over when the next frame starts delays only the
 //! helper's share of the aircraft, and the two-ended claiming rebalances the rest.
 //!
@@ -119,11 +120,13 @@ impl<W> Shared<W> {
     }
 }
 
-// SAFETY: `job` is only written by the frame loop while the helper is idle (before the
-// generation it will read is published, or after it has finished the previous one) and
-// only read by the helper between seeing a new generation and publishing `finished`. The
-// buffers it points to stay borrowed by the frame loop until `finished` says the helper
-// is done with them, and each aircraft is touched only by the thread that claimed it.
+// SAFETY: `job` is only written by the frame loop while the helper is out of every job:
+// before the generation it will read is published, after it has finished the previous
+// one, or after the frame loop closed the previous one (`open`) before the helper entered
+// it, which it then never does. The helper reads `job` only after entering (winning
+// `open`) and until it publishes `finished`. The buffers the job points to stay borrowed
+// by the frame loop until the helper has finished or the job was closed, and each
+// aircraft is touched only by the thread that claimed it.
 // `AircraftEntity` and `StepError` are Send; side work is `Send` and moves through a
 // mutex.
 unsafe impl<W: Send> Sync for Shared<W> {}
@@ -271,10 +274,10 @@ impl<W: SideWork> FrameSplitter<W> {
             return None;
         }
         while !self.shared.side_done.load(Ordering::Acquire) {
-            if self.shared.panicked.load(Ordering::Acquire) {
-                panic!("the fast-mode helper thread panicked in its side work");
-            }
             std::hint::spin_loop();
+        }
+        if self.shared.panicked.load(Ordering::Acquire) {
+            panic!("the fast-mode helper thread panicked");
         }
         self.lent = false;
         let taken = std::mem::replace(&mut *self.shared.side(), SideSlot::Empty);
