@@ -233,6 +233,39 @@ impl Breakpoints {
     }
 }
 
+/// Linear interpolation in the located cell `(i, t)` of 1-D data: the arithmetic of every
+/// 1-D look-up here (the planned terms of [`crate::aero::coefficients`] too).
+#[inline(always)]
+pub(crate) fn cell1(d: &[f64], (i, t): (usize, f64)) -> f64 {
+    if t == 0.0 {
+        return d[i];
+    }
+    d[i] + t * (d[i + 1] - d[i])
+}
+
+/// Bilinear interpolation in the cell whose first corner is `d[k]`, with `steps` to the
+/// next corner along each axis (0 along an axis of one breakpoint) and the fractions
+/// `t`: the arithmetic of every 2-D look-up here.
+#[inline(always)]
+pub(crate) fn cell2(d: &[f64], k: usize, [inx, jn]: [usize; 2], [tx, ty]: [f64; 2]) -> f64 {
+    let a = d[k] + ty * (d[k + jn] - d[k]);
+    let b = d[k + inx] + ty * (d[k + inx + jn] - d[k + inx]);
+    a + tx * (b - a)
+}
+
+/// Trilinear interpolation, as [`cell2`]: the arithmetic of every 3-D look-up here.
+#[inline(always)]
+pub(crate) fn cell3(d: &[f64], k: usize, [ix, iy, iz]: [usize; 3], [tx, ty, tz]: [f64; 3]) -> f64 {
+    let lerp = |k: usize| d[k] + tz * (d[k + iz] - d[k]);
+    let a0 = lerp(k);
+    let a1 = lerp(k + iy);
+    let b0 = lerp(k + ix);
+    let b1 = lerp(k + ix + iy);
+    let a = a0 + ty * (a1 - a0);
+    let b = b0 + ty * (b1 - b0);
+    a + tx * (b - a)
+}
+
 /// A gridded table over 1 to [`MAX_DIMS`] shared breakpoint axes, last axis fastest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GriddedTable {
@@ -413,12 +446,8 @@ impl GriddedTable {
     /// Interpolation at located cells of a table with this many axes (the caller knows
     /// the dimension; [`Self::interpolate`] checks it).
     #[inline]
-    pub(crate) fn interp1(&self, (i, t): (usize, f64)) -> f64 {
-        let d = &self.data;
-        if t == 0.0 {
-            return d[i];
-        }
-        d[i] + t * (d[i + 1] - d[i])
+    pub(crate) fn interp1(&self, cell: (usize, f64)) -> f64 {
+        cell1(&self.data, cell)
     }
 
     /// Interpolation at located cells of a table with this many axes (the caller knows
@@ -426,13 +455,9 @@ impl GriddedTable {
     #[inline]
     pub(crate) fn interp2(&self, (i, tx): (usize, f64), (j, ty): (usize, f64)) -> f64 {
         let sx = self.strides[0];
-        let d = &self.data;
-        let k = i * sx + j;
-        let jn = usize::from(self.axes[1].len() > 1);
         let inx = if self.axes[0].len() > 1 { sx } else { 0 };
-        let a = d[k] + ty * (d[k + jn] - d[k]);
-        let b = d[k + inx] + ty * (d[k + inx + jn] - d[k + inx]);
-        a + tx * (b - a)
+        let jn = usize::from(self.axes[1].len() > 1);
+        cell2(&self.data, i * sx + j, [inx, jn], [tx, ty])
     }
 
     /// Interpolation at located cells of a table with this many axes (the caller knows
@@ -448,16 +473,7 @@ impl GriddedTable {
         let ix = if self.axes[0].len() > 1 { sx } else { 0 };
         let iy = if self.axes[1].len() > 1 { sy } else { 0 };
         let iz = usize::from(self.axes[2].len() > 1);
-        let d = &self.data;
-        let k = i * sx + j * sy + l;
-        let lerp = |k: usize| d[k] + tz * (d[k + iz] - d[k]);
-        let a0 = lerp(k);
-        let a1 = lerp(k + iy);
-        let b0 = lerp(k + ix);
-        let b1 = lerp(k + ix + iy);
-        let a = a0 + ty * (a1 - a0);
-        let b = b0 + ty * (b1 - b0);
-        a + tx * (b - a)
+        cell3(&self.data, i * sx + j * sy + l, [ix, iy, iz], [tx, ty, tz])
     }
 
     /// General N-D interpolation over the 2^N corners of the cell holding `x`.

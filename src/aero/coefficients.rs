@@ -348,7 +348,7 @@ struct Planned {
 const ONE: u8 = AeroVar::COUNT as u8;
 
 /// A planned term's value: the interpolations of [`GriddedTable`] for one, two and three
-/// axes, written out with the same arithmetic in the same order (so the same numbers).
+/// axes, through the same functions (`tables::cell1` to `cell3`, so the same numbers).
 #[derive(Debug, Clone, PartialEq)]
 enum Shape {
     Constant(f64),
@@ -362,18 +362,14 @@ enum Shape {
         data: Arc<[f64]>,
         ax: [u8; 2],
         sx: usize,
-        inx: usize,
-        jn: usize,
+        steps: [usize; 2],
     },
-    /// Three axes: locators, the strides and the corner steps.
+    /// Three axes: locators, the first two axes' strides and the corner steps.
     T3 {
         data: Arc<[f64]>,
         ax: [u8; 3],
-        sx: usize,
-        sy: usize,
-        ix: usize,
-        iy: usize,
-        iz: usize,
+        strides: [usize; 2],
+        steps: [usize; 3],
     },
     /// More axes: the term's table interpolates (term index, locators).
     General {
@@ -417,17 +413,13 @@ impl TableAero {
                             data,
                             ax: [axes[0], axes[1]],
                             sx: strides[0],
-                            inx: steps[0],
-                            jn: steps[1],
+                            steps: [steps[0], steps[1]],
                         },
                         3 => Shape::T3 {
                             data,
                             ax: [axes[0], axes[1], axes[2]],
-                            sx: strides[0],
-                            sy: strides[1],
-                            ix: steps[0],
-                            iy: steps[1],
-                            iz: steps[2],
+                            strides: [strides[0], strides[1]],
+                            steps: [steps[0], steps[1], steps[2]],
                         },
                         _ => Shape::General { term: ti, ax: axes },
                     }
@@ -511,46 +503,24 @@ impl TableAero {
             let c = |k: u8| located[k as usize];
             let mut v = match &p.shape {
                 Shape::Constant(c) => *c,
-                Shape::T1 { data: d, ax } => {
-                    let (i, t) = c(*ax);
-                    if t == 0.0 {
-                        d[i]
-                    } else {
-                        d[i] + t * (d[i + 1] - d[i])
-                    }
-                }
+                Shape::T1 { data, ax } => crate::tables::cell1(data, c(*ax)),
                 Shape::T2 {
-                    data: d,
+                    data,
                     ax,
                     sx,
-                    inx,
-                    jn,
+                    steps,
                 } => {
                     let ((i, tx), (j, ty)) = (c(ax[0]), c(ax[1]));
-                    let k = i * sx + j;
-                    let a = d[k] + ty * (d[k + jn] - d[k]);
-                    let b = d[k + inx] + ty * (d[k + inx + jn] - d[k + inx]);
-                    a + tx * (b - a)
+                    crate::tables::cell2(data, i * sx + j, *steps, [tx, ty])
                 }
                 Shape::T3 {
-                    data: d,
+                    data,
                     ax,
-                    sx,
-                    sy,
-                    ix,
-                    iy,
-                    iz,
+                    strides: [sx, sy],
+                    steps,
                 } => {
                     let ((i, tx), (j, ty), (l, tz)) = (c(ax[0]), c(ax[1]), c(ax[2]));
-                    let k = i * sx + j * sy + l;
-                    let lerp = |k: usize| d[k] + tz * (d[k + iz] - d[k]);
-                    let a0 = lerp(k);
-                    let a1 = lerp(k + iy);
-                    let b0 = lerp(k + ix);
-                    let b1 = lerp(k + ix + iy);
-                    let a = a0 + ty * (a1 - a0);
-                    let b = b0 + ty * (b1 - b0);
-                    a + tx * (b - a)
+                    crate::tables::cell3(data, i * sx + j * sy + l, *steps, [tx, ty, tz])
                 }
                 Shape::General { term, ax } => {
                     let TermValue::Table { table, .. } = &self.terms[*term].value else {
