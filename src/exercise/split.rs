@@ -414,3 +414,51 @@ fn run_side<W: SideWork>(shared: &Shared<W>) {
     *shared.side() = SideSlot::Done(w);
     shared.side_done.store(true, Ordering::Release);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Side work that holds the helper until released, counting its runs.
+    struct Held {
+        release: Arc<AtomicBool>,
+        runs: usize,
+        thread: Option<std::thread::ThreadId>,
+    }
+
+    impl SideWork for Held {
+        fn run(&mut self) {
+            while !self.release.load(Ordering::Acquire) {
+                std::hint::spin_loop();
+            }
+            self.runs += 1;
+            self.thread = Some(std::thread::current().id());
+        }
+    }
+
+    /// Lent work runs once, on the helper; it is not handed back before it is done, and
+    /// it can be lent again after it came back.
+    #[test]
+    fn side_work_runs_on_the_helper_and_comes_back_done() {
+        let mut s = FrameSplitter::<Held>::start().unwrap();
+        let release = Arc::new(AtomicBool::new(false));
+        assert!(s.reclaim().is_none() && !s.is_lent());
+        s.lend(Held {
+            release: release.clone(),
+            runs: 0,
+            thread: None,
+        });
+        assert!(s.is_lent());
+        for _ in 0..1000 {
+            assert!(s.try_reclaim().is_none(), "handed back before it was done");
+        }
+        release.store(true, Ordering::Release);
+        let w = s.reclaim().unwrap();
+        assert_eq!(w.runs, 1);
+        assert_ne!(w.thread, Some(std::thread::current().id()));
+        assert!(!s.is_lent());
+        s.lend(w);
+        let w = s.reclaim().unwrap();
+        assert_eq!(w.runs, 2);
+    }
+}
