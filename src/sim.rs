@@ -998,14 +998,19 @@ impl<E: Environment> Simulation<E> {
         // Every stage converts its position from the anchor; a new one is made when the
         // step starts out of its reach (or on another earth model).
         let r0 = &self.state.body.pos_ecef_m;
-        let anchor = match self.anchor {
-            Some(a) if a.geodetic.serves(&cfg.earth, r0) => a,
-            _ => *self.anchor.insert(Anchor::new(&cfg.earth, env, r0)),
-        };
+        if !self
+            .anchor
+            .as_ref()
+            .is_some_and(|a| a.geodetic.serves(&cfg.earth, r0))
+        {
+            self.anchor = Some(Anchor::new(&cfg.earth, env, r0));
+        }
+        // Borrowed, not copied, by the stages.
+        let anchor = self.anchor.as_ref();
         let scratch = &mut self.scratch;
         let mut start: Option<(GeodeticTrig, f64)> = None;
         let (next, k1) = cfg.integrator.step(&self.state, t0, cfg.dt_s, |_, t, x| {
-            let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, Some(&anchor), scratch);
+            let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, anchor, scratch);
             start.get_or_insert((pos, tas));
             Ok::<_, StepError>(d)
         })?;
