@@ -273,6 +273,9 @@ pub struct GriddedTable {
     axes: Vec<Arc<Breakpoints>>,
     /// Stride of each axis in `data` (the last axis has stride 1).
     strides: Vec<usize>,
+    /// The step in `data` from a corner of a cell to the next corner along each axis: the
+    /// axis's stride, or 0 for an axis of one breakpoint (unused past the last axis).
+    steps: [usize; MAX_DIMS],
     /// Shared between clones: aircraft of one model read one copy (it stays in cache).
     data: Arc<[f64]>,
 }
@@ -319,10 +322,15 @@ impl GriddedTable {
         for k in (0..axes.len() - 1).rev() {
             strides[k] = strides[k + 1] * axes[k + 1].len();
         }
+        let mut steps = [0; MAX_DIMS];
+        for (k, step) in steps.iter_mut().enumerate().take(axes.len()) {
+            *step = if axes[k].len() > 1 { strides[k] } else { 0 };
+        }
         Ok(Self {
             name,
             axes,
             strides,
+            steps,
             data: Arc::from(data),
         })
     }
@@ -356,15 +364,7 @@ impl GriddedTable {
     /// the axis's stride, or 0 for an axis of one breakpoint (as the interpolations
     /// step).
     pub(crate) fn corner_steps(&self) -> [usize; MAX_DIMS] {
-        let mut s = [0; MAX_DIMS];
-        for (k, step) in s.iter_mut().enumerate().take(self.axes.len()) {
-            *step = if self.axes[k].len() > 1 {
-                self.strides[k]
-            } else {
-                0
-            };
-        }
-        s
+        self.steps
     }
 
     /// The strides of the axes in `data`.
@@ -454,10 +454,13 @@ impl GriddedTable {
     /// the dimension; [`Self::interpolate`] checks it).
     #[inline]
     pub(crate) fn interp2(&self, (i, tx): (usize, f64), (j, ty): (usize, f64)) -> f64 {
-        let sx = self.strides[0];
-        let inx = if self.axes[0].len() > 1 { sx } else { 0 };
-        let jn = usize::from(self.axes[1].len() > 1);
-        cell2(&self.data, i * sx + j, [inx, jn], [tx, ty])
+        let st = &self.steps;
+        cell2(
+            &self.data,
+            i * self.strides[0] + j,
+            [st[0], st[1]],
+            [tx, ty],
+        )
     }
 
     /// Interpolation at located cells of a table with this many axes (the caller knows
@@ -469,11 +472,9 @@ impl GriddedTable {
         (j, ty): (usize, f64),
         (l, tz): (usize, f64),
     ) -> f64 {
-        let (sx, sy) = (self.strides[0], self.strides[1]);
-        let ix = if self.axes[0].len() > 1 { sx } else { 0 };
-        let iy = if self.axes[1].len() > 1 { sy } else { 0 };
-        let iz = usize::from(self.axes[2].len() > 1);
-        cell3(&self.data, i * sx + j * sy + l, [ix, iy, iz], [tx, ty, tz])
+        let st = &self.steps;
+        let k = i * self.strides[0] + j * self.strides[1] + l;
+        cell3(&self.data, k, [st[0], st[1], st[2]], [tx, ty, tz])
     }
 
     /// General N-D interpolation over the 2^N corners of the cell holding `x`.
@@ -489,16 +490,11 @@ impl GriddedTable {
     fn interp_n(&self, cells: &[(usize, f64)], n: usize) -> f64 {
         let mut base = 0usize;
         let mut frac = [0.0f64; MAX_DIMS];
-        let mut step = [0usize; MAX_DIMS];
+        let step = &self.steps;
         for k in 0..n {
             let (i, t) = cells[k];
             base += i * self.strides[k];
             frac[k] = t;
-            step[k] = if self.axes[k].len() > 1 {
-                self.strides[k]
-            } else {
-                0
-            };
         }
         let mut sum = 0.0;
         for corner in 0..(1usize << n) {

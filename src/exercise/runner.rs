@@ -426,15 +426,6 @@ pub struct Exercise {
     helper_aircraft_frames: u64,
 }
 
-/// One local aircraft's records of one frame, still to be written.
-struct PendingRecord {
-    id: EntityIdentifier,
-    now_ns: i64,
-    aircraft: Aircraft,
-    flight_data: FlightData,
-    row: Option<[f64; crate::fly::FLY_COLUMNS.len()]>,
-}
-
 /// A recorded message other than the local aircraft's records (atmosphere samples,
 /// interactions, external aircraft), with its log time.
 trait Recordable: Send {
@@ -464,8 +455,8 @@ const MAX_QUEUED_RECORDS: usize = 8192;
 // would allocate for every record.
 #[allow(clippy::large_enum_variant)]
 enum Queued {
-    /// A local aircraft's records of one frame.
-    Entity(PendingRecord),
+    /// A local aircraft's records of one frame, at its frame time (ns).
+    Entity(EntityIdentifier, i64, FrameRecords),
     /// Any other message, at its log time (ns).
     Message(u64, Box<dyn Recordable>),
     /// A new aircraft's CSV file (created by the frame loop, written from here on).
@@ -497,9 +488,9 @@ impl RecordSink {
         } = self;
         for q in queue.drain(..) {
             match q {
-                Queued::Entity(p) => {
+                Queued::Entity(id, now_ns, p) => {
                     if let Some(r) = recorder.as_mut() {
-                        let t = p.now_ns.max(0) as u64;
+                        let t = now_ns.max(0) as u64;
                         if let Err(e) = r
                             .write(t, &p.aircraft)
                             .and_then(|_| r.write(t, &p.flight_data))
@@ -508,7 +499,7 @@ impl RecordSink {
                         }
                     }
                     if let Some(row) = p.row
-                        && let Some(c) = csv.get_mut(&p.id)
+                        && let Some(c) = csv.get_mut(&id)
                         && let Err(e) = c.write(&row)
                     {
                         error.get_or_insert(e.into());
@@ -971,27 +962,17 @@ impl Exercise {
                 t.removed = true;
             }
         }
-        for (id, r) in records {
-            let FrameRecords {
-                aircraft: a,
-                flight_data: fd,
-                mut row,
-            } = r;
-            observations.push(AircraftObservation::from_flight_data(&fd));
+        for (id, mut r) in records {
+            let fd = &r.flight_data;
+            observations.push(AircraftObservation::from_flight_data(fd));
             if let Some(t) = self.tracked.get_mut(&id) {
-                t.observe(&fd, now_ns);
-                if let Some(row) = row.as_mut() {
+                t.observe(fd, now_ns);
+                if let Some(row) = r.row.as_mut() {
                     row[0] = t_s;
-                    t.sample(t_s, &fd);
+                    t.sample(t_s, fd);
                 }
             }
-            self.queue.push(Queued::Entity(PendingRecord {
-                id,
-                now_ns,
-                aircraft: a,
-                flight_data: fd,
-                row,
-            }));
+            self.queue.push(Queued::Entity(id, now_ns, r));
         }
         // 3. Aircraft of other federates.
         self.poll_external(now_ns, t_s, csv_now)?;
