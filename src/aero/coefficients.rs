@@ -252,6 +252,9 @@ pub struct AeroCoefficients {
 }
 
 /// Where a term's value comes from.
+// Terms are built once per model and read through their plan (`Planned`) when evaluated:
+// boxing the table would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum TermValue {
     /// A constant.
