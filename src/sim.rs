@@ -93,6 +93,9 @@ pub struct VehicleDerivative {
     pub body: RigidBodyDerivative,
     /// Rates of the auxiliary states.
     pub aux: [f64; MAX_AUX],
+    /// How many auxiliary states the vehicle has ([`Propulsion::state_count`]): the
+    /// integrator advances only these (the rest of `aux` stays as it is, zero).
+    pub aux_len: usize,
     /// Not integrated: the rates of the flow angles at the evaluated state (α̇, β̇, rad/s),
     /// computed when the model has α̇ or β̇ terms. The simulation feeds the values of a
     /// step's first stage to the next step's α̇/β̇ terms (as JSBSim uses the previous
@@ -122,7 +125,8 @@ impl OdeState for VehicleState {
     #[inline]
     fn add_scaled(&self, d: &VehicleDerivative, k: f64) -> Self {
         let mut aux = self.aux;
-        for (a, da) in aux.iter_mut().zip(&d.aux) {
+        let n = d.aux_len.min(MAX_AUX);
+        for (a, da) in aux[..n].iter_mut().zip(&d.aux[..n]) {
             *a += k * da;
         }
         Self {
@@ -137,7 +141,8 @@ impl OdeState for VehicleState {
             [1.0, 2.0, 2.0, 1.0],
         );
         let mut aux = self.aux;
-        for (i, a) in aux.iter_mut().enumerate() {
+        let n = k[0].aux_len.min(MAX_AUX);
+        for (i, a) in aux[..n].iter_mut().enumerate() {
             *a += h / 6.0 * (k[0].aux[i] + 2.0 * k[1].aux[i] + 2.0 * k[2].aux[i] + k[3].aux[i]);
         }
         Self {
@@ -769,6 +774,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         derivative: VehicleDerivative {
             body: d_body,
             aux: aux_dot,
+            aux_len: model.propulsion.state_count(),
             flow_rates_radps,
         },
     }
@@ -1012,8 +1018,8 @@ impl<E: Environment> Simulation<E> {
         let (next, k1) = cfg.integrator.step(&self.state, t0, cfg.dt_s, |_, t, x| {
             let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, anchor, scratch);
             start.get_or_insert((pos, tas));
-            Ok::<_, StepError>(d)
-        })?;
+            d
+        });
         if let Some((pos, tas)) = start {
             self.last_tas_alt = (tas, pos.alt_m - cfg.terrain_elevation_m);
         }
@@ -1030,28 +1036,29 @@ impl<E: Environment> Simulation<E> {
 
     /// Re-runs a failed step with full evaluations to find the first stage that produced
     /// a non-finite value (only on the error path).
+    #[cold]
+    #[inline(never)]
     fn diagnose_step(&mut self, t0: f64, what: &'static str) -> StepError {
         let inputs = self.inputs();
         let (model, cfg, env) = (&self.model, &self.config, &self.environment);
         let scratch = &mut self.scratch;
-        let r = cfg
-            .integrator
+        // The stages after the first failing one run on (on non-finite values, which
+        // every stage takes without failing) but are not looked at.
+        let mut first = None;
+        cfg.integrator
             .step(&self.state, t0, cfg.dt_s, |stage, t, x| {
                 let e = evaluate(model, cfg, env, &inputs, t, x, scratch);
-                match diagnose(&e, stage) {
-                    Some(err) => Err(err),
-                    None => Ok(e.derivative),
+                if first.is_none() {
+                    first = diagnose(&e, stage);
                 }
+                e.derivative
             });
-        match r {
-            Err(e) => e,
-            Ok(_) => StepError {
-                stage: "integration",
-                what,
-                t_s: t0 + cfg.dt_s,
-                rk_stage: 4,
-            },
-        }
+        first.unwrap_or(StepError {
+            stage: "integration",
+            what,
+            t_s: t0 + cfg.dt_s,
+            rk_stage: 4,
+        })
     }
 }
 
@@ -1059,6 +1066,83 @@ impl<E: Environment> Simulation<E> {
 mod tests {
     use super::*;
     use crate::environment::{Severity, StandardEnvironment, WindField};
+
+    /// `non_finite_part` names the part with a NaN or an infinity, and passes huge
+    /// finite values.
+    #[test]
+    fn non_finite_parts_are_named() {
+        let earth = EarthModel::wgs84();
+        let ic = InitialCondition {
+            position: Geodetic::from_deg(36.0, -75.7, 3000.0),
+            v_ned_mps: Vector3::new(60.0, 0.0, 0.0),
+            euler: Euler::default(),
+            omega_body_radps: Vector3::new(0.1, 0.0, 0.0),
+            omega_is_inertial: false,
+        };
+        let good = VehicleState::from_body(ic.to_state(&earth));
+        assert_eq!(good.non_finite_part(), None);
+        let mut huge = good;
+        huge.body.pos_ecef_m.x = f64::MAX;
+        huge.body.v_ecef_mps.x = f64::MAX;
+        huge.aux = [f64::MAX; MAX_AUX];
+        assert_eq!(huge.non_finite_part(), None);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            type Spoil = fn(&mut VehicleState, f64);
+            let cases: [(Spoil, &str); 6] = [
+                (|s, x| s.body.pos_ecef_m.z = x, "position"),
+                (|s, x| s.body.v_ecef_mps.y = x, "velocity"),
+                (|s, x| s.body.q_ecef_to_body.z = x, "attitude quaternion"),
+                (|s, x| s.body.q_ecef_to_body.w = x, "attitude quaternion"),
+                (|s, x| s.body.omega_body_radps.x = x, "angular velocity"),
+                (|s, x| s.aux[MAX_AUX - 1] = x, "engine state"),
+            ];
+            for (set, name) in cases {
+                let mut s = good;
+                set(&mut s, bad);
+                assert_eq!(s.non_finite_part(), Some(name), "{bad} in the {name}");
+            }
+        }
+    }
+
+    /// A step that would leave a non-finite state fails, naming the first stage (and RK
+    /// stage) that produced one, and leaves the state as it was.
+    #[test]
+    fn a_non_finite_state_is_an_error_naming_the_stage() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
+        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let cfg = SimConfig::default();
+        let env = StandardEnvironment::default();
+        let (alt_m, tas_mps) = model.trim_condition.unwrap();
+        let target = crate::trim::TrimTarget::straight(
+            Geodetic::from_deg(36.0, -75.0, alt_m),
+            tas_mps,
+            0.0,
+            0.0,
+        );
+        let t = crate::trim::trim(&model, &cfg, &env, &target).unwrap();
+        let mut sim = Simulation::new(model, cfg, env, t.state);
+        sim.controls = t.controls;
+        sim.step().unwrap();
+        let flying = sim.clone();
+
+        sim.state.body.v_ecef_mps.y = f64::NAN;
+        let before = sim.state.body.pos_ecef_m;
+        let err = sim.step().unwrap_err();
+        assert_eq!((err.stage, err.rk_stage), ("air-relative kinematics", 0));
+        assert_eq!(err.t_s, flying.time_s());
+        assert_eq!(sim.steps(), 1, "the failed step is not counted");
+        assert_eq!(
+            sim.state.body.pos_ecef_m, before,
+            "the state is left as it was"
+        );
+
+        let mut sim = flying;
+        sim.controls.throttle[1] = f64::NAN;
+        let err = sim.step().unwrap_err();
+        assert_eq!((err.stage, err.rk_stage), ("propulsion", 0));
+        assert_eq!(sim.steps(), 1);
+    }
 
     /// `Simulation::kinematics` is stages 1 to 4 of `evaluate`: the same numbers, in wind
     /// and turbulence, as the P68B flies (the autopilot measures with it).

@@ -2,8 +2,8 @@
 //!
 //! A state type implements [`OdeState`]; the integrator takes the derivative as a
 //! closure, so the same RK4 serves the rigid body alone and a vehicle with engine and
-//! actuator states. The derivative closure may fail (a model that produced a non-finite
-//! value): the error is returned with the stage that produced it.
+//! actuator states. The closure is told which stage it evaluates, so a caller that checks
+//! its values can say where a non-finite one first appeared.
 
 /// A state that can be advanced by a derivative.
 pub trait OdeState: Sized {
@@ -46,29 +46,35 @@ impl Integrator {
     }
 
     /// Advances `x` at time `t_s` by `h_s`. `f(stage, t, x)` returns the derivative;
-    /// `stage` is 0..4 (RK4) so a failing evaluation can say where it failed.
-    /// Returns the new state and the stage-0 derivative (the derivative at `x`).
+    /// `stage` is 0..4 (RK4), so a caller can tell the stages apart (the simulation's
+    /// diagnosis of a non-finite state names the first that produced one). Returns the
+    /// new state and the stage-0 derivative (the derivative at `x`).
+    ///
+    /// The derivative cannot fail: each is written where the integrator keeps it. A
+    /// fallible closure, returning a `Result` moved out by `?`, cost a quarter of the NESC
+    /// brick's step once its derivative outgrew what the compiler moves inline (a
+    /// vehicle's derivative is over 200 bytes: the moves became `memcpy` calls).
     #[inline]
-    pub fn step<S, E, F>(self, x: &S, t_s: f64, h_s: f64, mut f: F) -> Result<(S, S::Derivative), E>
+    pub fn step<S, F>(self, x: &S, t_s: f64, h_s: f64, mut f: F) -> (S, S::Derivative)
     where
         S: OdeState,
-        F: FnMut(usize, f64, &S) -> Result<S::Derivative, E>,
+        F: FnMut(usize, f64, &S) -> S::Derivative,
     {
         match self {
             Integrator::Rk4 => {
-                let k1 = f(0, t_s, x)?;
-                let k2 = f(1, t_s + 0.5 * h_s, &x.add_scaled(&k1, 0.5 * h_s))?;
-                let k3 = f(2, t_s + 0.5 * h_s, &x.add_scaled(&k2, 0.5 * h_s))?;
-                let k4 = f(3, t_s + h_s, &x.add_scaled(&k3, h_s))?;
+                let k1 = f(0, t_s, x);
+                let k2 = f(1, t_s + 0.5 * h_s, &x.add_scaled(&k1, 0.5 * h_s));
+                let k3 = f(2, t_s + 0.5 * h_s, &x.add_scaled(&k2, 0.5 * h_s));
+                let k4 = f(3, t_s + h_s, &x.add_scaled(&k3, h_s));
                 let mut y = x.rk4_combine([&k1, &k2, &k3, &k4], h_s);
                 y.renormalize();
-                Ok((y, k1))
+                (y, k1)
             }
             Integrator::Euler => {
-                let k1 = f(0, t_s, x)?;
+                let k1 = f(0, t_s, x);
                 let mut y = x.add_scaled(&k1, h_s);
                 y.renormalize();
-                Ok((y, k1))
+                (y, k1)
             }
         }
     }
@@ -95,12 +101,9 @@ mod tests {
         let mut x = Osc([1.0, 0.0]);
         let n = (std::f64::consts::TAU / h).round() as usize;
         for i in 0..n {
-            let (y, _) = integ
-                .step(&x, i as f64 * h, h, |_, _, s: &Osc| {
-                    Ok::<_, ()>([s.0[1], -s.0[0]])
-                })
-                .unwrap();
-            x = y;
+            x = integ
+                .step(&x, i as f64 * h, h, |_, _, s: &Osc| [s.0[1], -s.0[0]])
+                .0;
         }
         (x.0[0] - 1.0).abs() + x.0[1].abs()
     }
@@ -116,15 +119,20 @@ mod tests {
     }
 
     #[test]
-    fn errors_name_the_stage() {
+    fn stages_come_in_order_with_their_times() {
         let x = Osc([1.0, 0.0]);
-        let r = Integrator::Rk4.step(&x, 0.0, 0.1, |stage, _, _| {
-            if stage == 2 {
-                Err(stage)
-            } else {
-                Ok([0.0, 0.0])
-            }
+        let mut seen = Vec::new();
+        let (_, k1) = Integrator::Rk4.step(&x, 2.0, 0.1, |stage, t, s: &Osc| {
+            seen.push((stage, t));
+            [s.0[1], -s.0[0]]
         });
-        assert_eq!(r.err(), Some(2));
+        assert_eq!(seen, [(0, 2.0), (1, 2.05), (2, 2.05), (3, 2.1)]);
+        assert_eq!(k1, [0.0, -1.0]);
+        seen.clear();
+        Integrator::Euler.step(&x, 2.0, 0.1, |stage, t, _: &Osc| {
+            seen.push((stage, t));
+            [0.0, 0.0]
+        });
+        assert_eq!(seen, [(0, 2.0)]);
     }
 }

@@ -180,8 +180,7 @@ impl Sim {
 
     fn step(&self, b: &Body, h: f64) -> Body {
         Integrator::Rk4
-            .step(b, 0.0, h, |_, _, x: &Body| Ok::<_, ()>(self.rate(x)))
-            .unwrap()
+            .step(b, 0.0, h, |_, _, x: &Body| self.rate(x))
             .0
     }
 }

@@ -184,9 +184,8 @@ fn run(m: &PropulsionModel, inp: &EngineInputs, x: EngineState, h: f64, n: usize
     for i in 0..n {
         x = crate::dynamics::Integrator::Rk4
             .step(&x, i as f64 * h, h, |_, _, s: &EngineState| {
-                Ok::<_, ()>(derivative(m, inp, s).0)
+                derivative(m, inp, s).0
             })
-            .unwrap()
             .0;
     }
     x
@@ -475,9 +474,8 @@ fn the_governor_holds_rpm_across_an_airspeed_sweep() {
     for i in 0..1000 {
         y = crate::dynamics::Integrator::Euler
             .step(&y, i as f64 * 0.02, 0.02, |_, _, s: &EngineState| {
-                Ok::<_, ()>(derivative(&m, &inp, s).0)
+                derivative(&m, &inp, s).0
             })
-            .unwrap()
             .0;
     }
     assert!((rpm(y.omega_radps) - 2400.0).abs() < 5.0);
