@@ -1067,6 +1067,25 @@ mod tests {
     use super::*;
     use crate::environment::{Severity, StandardEnvironment, WindField};
 
+    /// The P68B trimmed in straight and level flight at its trim condition, in `env`.
+    fn trimmed_p68b(env: StandardEnvironment) -> Simulation<StandardEnvironment> {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
+        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let cfg = SimConfig::default();
+        let (alt_m, tas_mps) = model.trim_condition.unwrap();
+        let target = crate::trim::TrimTarget::straight(
+            Geodetic::from_deg(36.0, -75.0, alt_m),
+            tas_mps,
+            0.0,
+            0.0,
+        );
+        let t = crate::trim::trim(&model, &cfg, &env, &target).unwrap();
+        let mut sim = Simulation::new(model, cfg, env, t.state);
+        sim.controls = t.controls;
+        sim
+    }
+
     /// `non_finite_part` names the part with a NaN or an infinity, and passes huge
     /// finite values.
     #[test]
@@ -1108,21 +1127,7 @@ mod tests {
     /// stage) that produced one, and leaves the state as it was.
     #[test]
     fn a_non_finite_state_is_an_error_naming_the_stage() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
-        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
-        let cfg = SimConfig::default();
-        let env = StandardEnvironment::default();
-        let (alt_m, tas_mps) = model.trim_condition.unwrap();
-        let target = crate::trim::TrimTarget::straight(
-            Geodetic::from_deg(36.0, -75.0, alt_m),
-            tas_mps,
-            0.0,
-            0.0,
-        );
-        let t = crate::trim::trim(&model, &cfg, &env, &target).unwrap();
-        let mut sim = Simulation::new(model, cfg, env, t.state);
-        sim.controls = t.controls;
+        let mut sim = trimmed_p68b(StandardEnvironment::default());
         sim.step().unwrap();
         let flying = sim.clone();
 
@@ -1148,26 +1153,12 @@ mod tests {
     /// and turbulence, as the P68B flies (the autopilot measures with it).
     #[test]
     fn kinematics_are_the_evaluations_first_stages() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
-        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
-        let cfg = SimConfig::default();
-        let env = StandardEnvironment {
+        let mut sim = trimmed_p68b(StandardEnvironment {
             wind: WindField::Steady {
                 wind_ned_mps: Vector3::new(5.0, -8.0, 0.5),
             },
             ..Default::default()
-        };
-        let (alt_m, tas_mps) = model.trim_condition.unwrap();
-        let target = crate::trim::TrimTarget::straight(
-            Geodetic::from_deg(36.0, -75.0, alt_m),
-            tas_mps,
-            0.0,
-            0.0,
-        );
-        let t = crate::trim::trim(&model, &cfg, &env, &target).unwrap();
-        let mut sim = Simulation::new(model, cfg, env, t.state);
-        sim.controls = t.controls;
+        });
         sim.set_turbulence(Some(Severity::Moderate), 7);
         for _ in 0..240 {
             sim.step().unwrap();
