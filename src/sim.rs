@@ -93,9 +93,6 @@ pub struct VehicleDerivative {
     pub body: RigidBodyDerivative,
     /// Rates of the auxiliary states.
     pub aux: [f64; MAX_AUX],
-    /// How many auxiliary states the vehicle has ([`Propulsion::state_count`]): the
-    /// integrator advances only these (the rest of `aux` stays as it is, zero).
-    pub aux_len: usize,
     /// Not integrated: the rates of the flow angles at the evaluated state (α̇, β̇, rad/s),
     /// computed when the model has α̇ or β̇ terms. The simulation feeds the values of a
     /// step's first stage to the next step's α̇/β̇ terms (as JSBSim uses the previous
@@ -125,8 +122,7 @@ impl OdeState for VehicleState {
     #[inline]
     fn add_scaled(&self, d: &VehicleDerivative, k: f64) -> Self {
         let mut aux = self.aux;
-        let n = d.aux_len.min(MAX_AUX);
-        for (a, da) in aux[..n].iter_mut().zip(&d.aux[..n]) {
+        for (a, da) in aux.iter_mut().zip(&d.aux) {
             *a += k * da;
         }
         Self {
@@ -141,8 +137,7 @@ impl OdeState for VehicleState {
             [1.0, 2.0, 2.0, 1.0],
         );
         let mut aux = self.aux;
-        let n = k[0].aux_len.min(MAX_AUX);
-        for (i, a) in aux[..n].iter_mut().enumerate() {
+        for (i, a) in aux.iter_mut().enumerate() {
             *a += h / 6.0 * (k[0].aux[i] + 2.0 * k[1].aux[i] + 2.0 * k[2].aux[i] + k[3].aux[i]);
         }
         Self {
@@ -774,7 +769,6 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         derivative: VehicleDerivative {
             body: d_body,
             aux: aux_dot,
-            aux_len: model.propulsion.state_count(),
             flow_rates_radps,
         },
     }

@@ -247,16 +247,39 @@ pub(crate) fn cell1(d: &[f64], (i, t): (usize, f64)) -> f64 {
 /// next corner along each axis (0 along an axis of one breakpoint) and the fractions
 /// `t`: the arithmetic of every 2-D look-up here.
 #[inline(always)]
-pub(crate) fn cell2(d: &[f64], k: usize, [inx, jn]: [usize; 2], [tx, ty]: [f64; 2]) -> f64 {
-    let a = d[k] + ty * (d[k + jn] - d[k]);
-    let b = d[k + inx] + ty * (d[k + inx + jn] - d[k + inx]);
+pub(crate) fn cell2(d: &[f64], k: usize, steps: [usize; 2], t: [f64; 2]) -> f64 {
+    cell2_by(|i| d[i], k, steps, t)
+}
+
+/// [`cell2`] reading the data through `at` (the DAVE-ML program reads its pooled data
+/// unchecked): one formula, so every bilinear look-up rounds the same way.
+#[inline(always)]
+pub(crate) fn cell2_by(
+    at: impl Fn(usize) -> f64,
+    k: usize,
+    [inx, jn]: [usize; 2],
+    [tx, ty]: [f64; 2],
+) -> f64 {
+    let a = at(k) + ty * (at(k + jn) - at(k));
+    let b = at(k + inx) + ty * (at(k + inx + jn) - at(k + inx));
     a + tx * (b - a)
 }
 
 /// Trilinear interpolation, as [`cell2`]: the arithmetic of every 3-D look-up here.
 #[inline(always)]
-pub(crate) fn cell3(d: &[f64], k: usize, [ix, iy, iz]: [usize; 3], [tx, ty, tz]: [f64; 3]) -> f64 {
-    let lerp = |k: usize| d[k] + tz * (d[k + iz] - d[k]);
+pub(crate) fn cell3(d: &[f64], k: usize, steps: [usize; 3], t: [f64; 3]) -> f64 {
+    cell3_by(|i| d[i], k, steps, t)
+}
+
+/// [`cell3`] reading the data through `at`, as [`cell2_by`].
+#[inline(always)]
+pub(crate) fn cell3_by(
+    at: impl Fn(usize) -> f64,
+    k: usize,
+    [ix, iy, iz]: [usize; 3],
+    [tx, ty, tz]: [f64; 3],
+) -> f64 {
+    let lerp = |k: usize| at(k) + tz * (at(k + iz) - at(k));
     let a0 = lerp(k);
     let a1 = lerp(k + iy);
     let b0 = lerp(k + ix);

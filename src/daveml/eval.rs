@@ -1079,10 +1079,8 @@ impl Program {
             let (ix, iy) = (g.sp[0] as usize, g.sp[1] as usize);
             for e in self.entries_of(g) {
                 let k = e.base as usize + rel;
-                let at = |o: usize| self.at(o);
-                let a = at(k) + ty * (at(k + iy) - at(k));
-                let b = at(k + ix) + ty * (at(k + ix + iy) - at(k + ix));
-                s.set(e.dst, a + tx * (b - a));
+                let y = crate::tables::cell2_by(|o| self.at(o), k, [ix, iy], [tx, ty]);
+                s.set(e.dst, y);
             }
         }
     }
@@ -1102,14 +1100,8 @@ impl Program {
             let (ix, iy, iz) = (g.sp[0] as usize, g.sp[1] as usize, g.sp[2] as usize);
             for e in self.entries_of(g) {
                 let k = e.base as usize + rel;
-                let lerp = |k: usize| self.at(k) + tz * (self.at(k + iz) - self.at(k));
-                let a0 = lerp(k);
-                let a1 = lerp(k + iy);
-                let b0 = lerp(k + ix);
-                let b1 = lerp(k + ix + iy);
-                let a = a0 + ty * (a1 - a0);
-                let b = b0 + ty * (b1 - b0);
-                s.set(e.dst, a + tx * (b - a));
+                let y = crate::tables::cell3_by(|o| self.at(o), k, [ix, iy, iz], [tx, ty, tz]);
+                s.set(e.dst, y);
             }
         }
     }
