@@ -184,7 +184,7 @@ impl MassProperties {
 /// `m_body_nm`: the moments about the centre of mass (body axes, N·m);
 /// `c_ecef_to_body`: the DCM of `state.q_ecef_to_body` (passed in because the caller
 /// has already computed it).
-#[inline]
+#[inline(always)]
 pub fn rigid_body_derivative(
     state: &RigidBodyState,
     c_ecef_to_body: &Matrix3<f64>,

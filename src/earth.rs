@@ -164,6 +164,54 @@ impl GeodeticAnchor {
     }
 }
 
+/// A point near a [`GeodeticAnchor`]: its north, east and down offsets in the anchor's NED
+/// frame and its height ([`EarthModel::anchored_offset`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnchoredOffset {
+    /// North offset, m.
+    pub n_m: f64,
+    /// East offset, m.
+    pub e_m: f64,
+    /// Down offset, m.
+    pub d_m: f64,
+    /// Height above the ellipsoid (or sphere), m.
+    pub alt_m: f64,
+}
+
+impl AnchoredOffset {
+    /// The point's latitude and longitude (sines and cosines) from the anchor it was
+    /// offset from, to third order in offset / earth radius:
+    ///
+    /// ```text
+    /// Δφ = n/(M+h) · (1 + d/(M+h)) − tan φ · e² / (2 (M+h)(N+h))
+    /// Δλ = atan(e / (p − n sin φ − d cos φ))            (exact; by its series)
+    /// ```
+    ///
+    /// (see [`EarthModel::ecef_to_geodetic_trig_anchored`]).
+    #[inline(always)]
+    pub fn trig(&self, anchor: &GeodeticAnchor) -> GeodeticTrig {
+        let (n, e, d) = (self.n_m, self.e_m, self.d_m);
+        let (im, inn) = (anchor.inv_m, anchor.inv_n);
+        let dlat = n * im * (1.0 + d * im) - 0.5 * anchor.tan_lat * e * e * im * inn;
+        // e / (p − n sin φ − d cos φ) = g0 / (1 − q), to q³; then atan to g³.
+        let t = &anchor.trig;
+        let q = (n * t.sin_lat + d * t.cos_lat) * anchor.inv_p;
+        let g = e * anchor.inv_p * (1.0 + q * (1.0 + q));
+        let dlon = g * (1.0 - g * g / 3.0);
+        // sin and cos of the angle sums: |Δφ| < 4e-5 rad and |Δλ| < 1e-3 rad (the anchor
+        // serves nothing nearer the axis), so the series stop at Δ³ (cos: Δ⁴/24 < 5e-14).
+        let (sd, cd) = (dlat * (1.0 - dlat * dlat / 6.0), 1.0 - 0.5 * dlat * dlat);
+        let (sl, cl) = (dlon * (1.0 - dlon * dlon / 6.0), 1.0 - 0.5 * dlon * dlon);
+        GeodeticTrig {
+            sin_lat: t.sin_lat * cd + t.cos_lat * sd,
+            cos_lat: t.cos_lat * cd - t.sin_lat * sd,
+            sin_lon: t.sin_lon * cl + t.cos_lon * sl,
+            cos_lon: t.cos_lon * cl - t.sin_lon * sl,
+            alt_m: self.alt_m,
+        }
+    }
+}
+
 /// The DCM from ECEF to NED at a latitude and longitude.
 pub fn c_ecef_to_ned(lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
     let (sin_lat, cos_lat) = lat_rad.sin_cos();
@@ -427,6 +475,21 @@ impl EarthModel {
         r_ecef_m: &Vector3<f64>,
         anchor: &GeodeticAnchor,
     ) -> Option<GeodeticTrig> {
+        self.anchored_offset(r_ecef_m, anchor)
+            .map(|o| o.trig(anchor))
+    }
+
+    /// The first half of
+    /// [`ecef_to_geodetic_trig_anchored`](Self::ecef_to_geodetic_trig_anchored): the
+    /// point's offsets in the anchor's NED frame and its height (the `Δh` series), for a
+    /// caller that needs the height before, or without, the latitude and longitude
+    /// ([`AnchoredOffset::trig`]). `None` as there.
+    #[inline(always)]
+    pub fn anchored_offset(
+        &self,
+        r_ecef_m: &Vector3<f64>,
+        anchor: &GeodeticAnchor,
+    ) -> Option<AnchoredOffset> {
         if !anchor.serves(self, r_ecef_m) {
             return None;
         }
@@ -434,23 +497,12 @@ impl EarthModel {
         let ned = anchor.c_ecef_to_ned * dr;
         let (n, e, d) = (ned.x, ned.y, ned.z);
         let (im, inn) = (anchor.inv_m, anchor.inv_n);
-        let dlat = n * im * (1.0 + d * im) - 0.5 * anchor.tan_lat * e * e * im * inn;
-        // e / (p − n sin φ − d cos φ) = g0 / (1 − q), to q³; then atan to g³.
-        let t = &anchor.trig;
-        let q = (n * t.sin_lat + d * t.cos_lat) * anchor.inv_p;
-        let g = e * anchor.inv_p * (1.0 + q * (1.0 + q));
-        let dlon = g * (1.0 - g * g / 3.0);
         let dalt = -d + 0.5 * n * n * im * (1.0 + d * im) + 0.5 * e * e * inn * (1.0 + d * inn);
-        // sin and cos of the angle sums: |Δφ| < 4e-5 rad and |Δλ| < 1e-3 rad (the anchor
-        // serves nothing nearer the axis), so the series stop at Δ³ (cos: Δ⁴/24 < 5e-14).
-        let (sd, cd) = (dlat * (1.0 - dlat * dlat / 6.0), 1.0 - 0.5 * dlat * dlat);
-        let (sl, cl) = (dlon * (1.0 - dlon * dlon / 6.0), 1.0 - 0.5 * dlon * dlon);
-        Some(GeodeticTrig {
-            sin_lat: t.sin_lat * cd + t.cos_lat * sd,
-            cos_lat: t.cos_lat * cd - t.sin_lat * sd,
-            sin_lon: t.sin_lon * cl + t.cos_lon * sl,
-            cos_lon: t.cos_lon * cl - t.sin_lon * sl,
-            alt_m: t.alt_m + dalt,
+        Some(AnchoredOffset {
+            n_m: n,
+            e_m: e,
+            d_m: d,
+            alt_m: anchor.trig.alt_m + dalt,
         })
     }
 

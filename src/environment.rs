@@ -30,6 +30,13 @@ pub struct AirSample {
 /// arguments (no I/O, clock or interior mutability): RK4 evaluates them at several
 /// trial states inside one step.
 pub trait Environment {
+    /// Whether the air depends on the height (and time) alone, never on latitude or
+    /// longitude. The step's stages then hand [`air_near`](Self::air_near) their own
+    /// height with their anchor's latitude and longitude (within
+    /// [`crate::earth::GeodeticAnchor::RADIUS_M`]), and spare converting their own where
+    /// nothing else reads them (calm air, gear clear of the ground). Default: false.
+    const HEIGHT_ONLY: bool = false;
+
     /// The air at a position and simulation time.
     fn air_at(&self, pos: &GeodeticTrig, t_s: f64) -> AirSample;
 
@@ -62,6 +69,9 @@ pub struct StandardEnvironment {
 }
 
 impl Environment for StandardEnvironment {
+    /// The US 1976 atmosphere and the wind field are functions of height.
+    const HEIGHT_ONLY: bool = true;
+
     #[inline]
     fn air_at(&self, pos: &GeodeticTrig, _t_s: f64) -> AirSample {
         AirSample {
@@ -74,7 +84,7 @@ impl Environment for StandardEnvironment {
         Some(self.atmosphere.anchor(alt_m))
     }
 
-    #[inline]
+    #[inline(always)]
     fn air_near(&self, pos: &GeodeticTrig, _t_s: f64, anchor: &AtmosphereAnchor) -> AirSample {
         AirSample {
             air: self.atmosphere.at_geometric_near(pos.alt_m, anchor),
@@ -149,6 +159,9 @@ pub struct FederateEnvironment {
 }
 
 impl Environment for FederateEnvironment {
+    /// An external sample is carried in height only (and the built-in air is height-only).
+    const HEIGHT_ONLY: bool = true;
+
     #[inline]
     fn air_at(&self, pos: &GeodeticTrig, t_s: f64) -> AirSample {
         match &self.external {

@@ -331,12 +331,23 @@ pub fn evaluate<E: Environment>(
     state: &VehicleState,
     scratch: &mut Scratch,
 ) -> Evaluation {
-    evaluate_impl::<E, true>(model, cfg, env, inputs, t_s, state, None, scratch)
+    evaluate_impl::<E, true>(
+        model,
+        cfg,
+        env,
+        inputs,
+        t_s,
+        &state.body,
+        &state.aux,
+        None,
+        scratch,
+    )
 }
 
-/// The state derivative only (what the integrator's stages need). `anchor`: exact
-/// conversions at a nearby point, which make the position and atmosphere stages cheaper
-/// without losing accuracy ([`Anchor`]).
+/// The state derivative only (what the integrator's stages need), with the height (m)
+/// and true airspeed (m/s) of the state. `anchor`: exact conversions at a nearby point,
+/// which make the position and atmosphere stages cheaper without losing accuracy
+/// ([`Anchor`]).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn derivative<E: Environment>(
@@ -348,9 +359,19 @@ pub fn derivative<E: Environment>(
     state: &VehicleState,
     anchor: Option<&Anchor>,
     scratch: &mut Scratch,
-) -> (VehicleDerivative, GeodeticTrig, f64) {
-    let e = evaluate_impl::<E, false>(model, cfg, env, inputs, t_s, state, anchor, scratch);
-    (e.derivative, e.pos, e.tas_mps)
+) -> (VehicleDerivative, f64, f64) {
+    let e = evaluate_impl::<E, false>(
+        model,
+        cfg,
+        env,
+        inputs,
+        t_s,
+        &state.body,
+        &state.aux,
+        anchor,
+        scratch,
+    );
+    (e.derivative, e.pos.alt_m, e.tas_mps)
 }
 
 /// What stages 1 to 4 of an evaluation give: attitude, position, the air, and the
@@ -415,16 +436,54 @@ pub fn air_kinematics<E: Environment>(
     anchor: Option<&Anchor>,
     angles: bool,
 ) -> AirKinematics {
-    // 1. Attitude.
-    let c_ecef_to_body = body.q_ecef_to_body.to_dcm();
-    // 2. Position and local frame.
-    let pos = anchor
+    air_kinematics_impl(cfg, env, gust, t_s, body, anchor, angles, true)
+}
+
+/// The geodetic position of a stage: from the anchor when it serves, exactly otherwise.
+#[inline(always)]
+fn stage_position(cfg: &SimConfig, body: &RigidBodyState, anchor: Option<&Anchor>) -> GeodeticTrig {
+    anchor
         .and_then(|a| {
             cfg.earth
                 .ecef_to_geodetic_trig_anchored(&body.pos_ecef_m, &a.geodetic)
         })
-        .unwrap_or_else(|| cfg.earth.ecef_to_geodetic_trig(&body.pos_ecef_m));
-    let c_ecef_to_ned = pos.c_ecef_to_ned();
+        .unwrap_or_else(|| cfg.earth.ecef_to_geodetic_trig(&body.pos_ecef_m))
+}
+
+/// [`air_kinematics`]; `positions`: whether `pos` and `c_ecef_to_ned` are wanted. When
+/// not, and the environment is height-only ([`Environment::HEIGHT_ONLY`]), only
+/// `pos.alt_m` is the stage's: its latitude and longitude (and `c_ecef_to_ned`) are the
+/// anchor's.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn air_kinematics_impl<E: Environment>(
+    cfg: &SimConfig,
+    env: &E,
+    gust: &crate::environment::turbulence::Gust,
+    t_s: f64,
+    body: &RigidBodyState,
+    anchor: Option<&Anchor>,
+    angles: bool,
+    positions: bool,
+) -> AirKinematics {
+    // 1. Attitude.
+    let c_ecef_to_body = body.q_ecef_to_body.to_dcm();
+    // 2. Position and local frame. From the anchor, the height comes first and the
+    // latitude and longitude only where they are read: by the outputs (`positions`), by
+    // an environment that is not height-only, by a wind to turn into body axes.
+    let near = anchor.and_then(|a| {
+        cfg.earth
+            .anchored_offset(&body.pos_ecef_m, &a.geodetic)
+            .map(|o| (o, &a.geodetic))
+    });
+    let pos = match near {
+        Some((o, g)) if E::HEIGHT_ONLY && !positions => GeodeticTrig {
+            alt_m: o.alt_m,
+            ..g.trig
+        },
+        Some((o, g)) => o.trig(g),
+        None => cfg.earth.ecef_to_geodetic_trig(&body.pos_ecef_m),
+    };
     // 3. Environment.
     let air = match anchor.and_then(|a| a.atmosphere.as_ref()) {
         Some(a) => env.air_near(&pos, t_s, a),
@@ -436,6 +495,12 @@ pub fn air_kinematics<E: Environment>(
     let v_air_body_mps = if wind.x == 0.0 && wind.y == 0.0 && wind.z == 0.0 {
         v_body_mps - gust.v_gust_body_mps
     } else {
+        let c_ecef_to_ned = if positions {
+            pos
+        } else {
+            stage_position(cfg, body, anchor)
+        }
+        .c_ecef_to_ned();
         let wind_body_mps =
             c_ecef_to_body * (c_ecef_to_ned.transpose() * wind) + gust.v_gust_body_mps;
         kin::body_aero_velocity(&v_body_mps, &wind_body_mps)
@@ -456,7 +521,7 @@ pub fn air_kinematics<E: Environment>(
     AirKinematics {
         pos,
         c_ecef_to_body,
-        c_ecef_to_ned,
+        c_ecef_to_ned: pos.c_ecef_to_ned(),
         air,
         v_body_mps,
         v_air_body_mps,
@@ -480,12 +545,12 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     env: &E,
     inputs: &StepInputs,
     t_s: f64,
-    state: &VehicleState,
+    body: &RigidBodyState,
+    aux: &[f64; MAX_AUX],
     anchor: Option<&Anchor>,
     scratch: &mut Scratch,
 ) -> Evaluation {
     let controls = &inputs.controls;
-    let body = &state.body;
     let aero_on = cfg.aero_enabled && !matches!(model.aero, AeroModel::None);
     let angles = FULL || (aero_on && model.flow_angles_needed);
     // Stages 1 to 4.
@@ -505,7 +570,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         w_ie_body,
         omega_be_body_radps,
         omega_air_body_radps,
-    } = air_kinematics(cfg, env, &inputs.gust, t_s, body, anchor, angles);
+    } = air_kinematics_impl(cfg, env, &inputs.gust, t_s, body, anchor, angles, FULL);
 
     // 5. Aerodynamics (about the moment reference point).
     let r = &model.reference;
@@ -596,9 +661,9 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         for (i, (inst, pm)) in list.iter().enumerate() {
             let k = PISTON_STATES * i;
             let es = crate::propulsion::EngineState {
-                omega_radps: state.aux[k],
-                blade_angle_rad: state.aux[k + 1],
-                governor_integral_rad: state.aux[k + 2],
+                omega_radps: aux[k],
+                blade_angle_rad: aux[k + 1],
+                governor_integral_rad: aux[k + 2],
             };
             let ein = crate::propulsion::EngineInputs {
                 throttle: controls.throttle[i],
@@ -634,8 +699,8 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         power_pct = match e.spool {
             crate::aircraft::Spool::Instant => command_pct,
             spool => {
-                aux_dot[0] = spool.power_rate_pct_s(state.aux[0], command_pct);
-                state.aux[0]
+                aux_dot[0] = spool.power_rate_pct_s(aux[0], command_pct);
+                aux[0]
             }
         };
         let run = |st: &mut crate::daveml::DaveState| {
@@ -673,7 +738,13 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
             gear_out = Some(crate::gear::GearOutputs::airborne(g));
         }
     } else if let Some(g) = &model.gear {
-        let c_ned_to_body = c_ecef_to_body * c_ecef_to_ned.transpose();
+        // The stage's own position (`pos` has only its height in the stages).
+        let pos = if FULL {
+            pos
+        } else {
+            stage_position(cfg, body, anchor)
+        };
+        let c_ned_to_body = c_ecef_to_body * pos.c_ecef_to_ned().transpose();
         let terrain = crate::gear::FlatTerrain {
             elevation_m: cfg.terrain_elevation_m,
         };
@@ -857,6 +928,111 @@ impl InitialCondition {
     }
 }
 
+/// What a step's stages integrate: the whole [`VehicleState`], or, for a vehicle without
+/// integrated states of its own ([`Propulsion::state_count`] 0), the rigid body alone
+/// ([`BodyOnly`]), which spares carrying and combining [`MAX_AUX`] unused states in every
+/// stage (a tenth of the NESC brick's step).
+trait StageState: OdeState + Copy {
+    /// The rigid body and the auxiliary states the evaluation reads.
+    fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]);
+    /// The part of a vehicle's derivative this state integrates.
+    fn rates(d: VehicleDerivative) -> Self::Derivative;
+}
+
+impl StageState for VehicleState {
+    #[inline]
+    fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]) {
+        (&self.body, &self.aux)
+    }
+    #[inline]
+    fn rates(d: VehicleDerivative) -> VehicleDerivative {
+        d
+    }
+}
+
+/// The rigid body of a vehicle whose auxiliary states are not integrated (they are held,
+/// unread, for the step).
+#[derive(Clone, Copy)]
+struct BodyOnly<'a> {
+    body: RigidBodyState,
+    aux: &'a [f64; MAX_AUX],
+}
+
+/// The derivative of a [`BodyOnly`] state, with the flow-angle rates the next step's
+/// α̇/β̇ terms read.
+struct BodyRates {
+    body: RigidBodyDerivative,
+    flow_rates_radps: [f64; 2],
+}
+
+impl OdeState for BodyOnly<'_> {
+    type Derivative = BodyRates;
+    #[inline]
+    fn add_scaled(&self, d: &BodyRates, k: f64) -> Self {
+        Self {
+            body: self.body.add_scaled(&d.body, k),
+            aux: self.aux,
+        }
+    }
+    #[inline]
+    fn rk4_combine(&self, k: [&BodyRates; 4], h: f64) -> Self {
+        let body = RigidBodyDerivative::weighted4(
+            [&k[0].body, &k[1].body, &k[2].body, &k[3].body],
+            [1.0, 2.0, 2.0, 1.0],
+        );
+        Self {
+            body: self.body.add_scaled(&body, h / 6.0),
+            aux: self.aux,
+        }
+    }
+    #[inline]
+    fn renormalize(&mut self) {
+        self.body.renormalize();
+    }
+}
+
+impl StageState for BodyOnly<'_> {
+    #[inline]
+    fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]) {
+        (&self.body, self.aux)
+    }
+    #[inline]
+    fn rates(d: VehicleDerivative) -> BodyRates {
+        BodyRates {
+            body: d.body,
+            flow_rates_radps: d.flow_rates_radps,
+        }
+    }
+}
+
+/// What a step's stages share: model, configuration, environment, inputs, anchor.
+type StageParts<'a, E> = (
+    &'a VehicleModel,
+    &'a SimConfig,
+    &'a E,
+    &'a StepInputs,
+    Option<&'a Anchor>,
+);
+
+/// One integrator step of the stages from `x` at `t0`: the new state, the first stage's
+/// derivative and the first stage's height and airspeed.
+#[inline]
+fn integrate<E: Environment, S: StageState>(
+    (model, cfg, env, inputs, anchor): StageParts<'_, E>,
+    t0: f64,
+    x: &S,
+    scratch: &mut Scratch,
+) -> (S, S::Derivative, Option<(f64, f64)>) {
+    let mut start: Option<(f64, f64)> = None;
+    let (next, k1) = cfg.integrator.step(x, t0, cfg.dt_s, |_, t, x| {
+        let (body, aux) = x.parts();
+        let e = evaluate_impl::<E, false>(model, cfg, env, inputs, t, body, aux, anchor, scratch);
+        start.get_or_insert((e.pos.alt_m, e.tas_mps));
+        S::rates(e.derivative)
+    });
+    (next, k1, start)
+}
+
 /// A vehicle flying through an environment: model, configuration, controls, state, time.
 #[derive(Debug, Clone)]
 pub struct Simulation<E: Environment> {
@@ -964,7 +1140,8 @@ impl<E: Environment> Simulation<E> {
             &self.environment,
             &inputs,
             t,
-            &self.state,
+            &self.state.body,
+            &self.state.aux,
             self.anchor.as_ref(),
             &mut self.scratch,
         )
@@ -1008,21 +1185,31 @@ impl<E: Environment> Simulation<E> {
         // Borrowed, not copied, by the stages.
         let anchor = self.anchor.as_ref();
         let scratch = &mut self.scratch;
-        let mut start: Option<(GeodeticTrig, f64)> = None;
-        let (next, k1) = cfg.integrator.step(&self.state, t0, cfg.dt_s, |_, t, x| {
-            let (d, pos, tas) = derivative(model, cfg, env, &inputs, t, x, anchor, scratch);
-            start.get_or_insert((pos, tas));
-            d
-        });
-        if let Some((pos, tas)) = start {
-            self.last_tas_alt = (tas, pos.alt_m - cfg.terrain_elevation_m);
+        let parts = (model, cfg, env, &inputs, anchor);
+        let (next, flow_rates_radps, start) = if model.propulsion.state_count() == 0 {
+            let x = BodyOnly {
+                body: self.state.body,
+                aux: &self.state.aux,
+            };
+            let (next, k1, start) = integrate(parts, t0, &x, scratch);
+            let next = VehicleState {
+                body: next.body,
+                aux: self.state.aux,
+            };
+            (next, k1.flow_rates_radps, start)
+        } else {
+            let (next, k1, start) = integrate(parts, t0, &self.state, scratch);
+            (next, k1.flow_rates_radps, start)
+        };
+        if let Some((alt_m, tas)) = start {
+            self.last_tas_alt = (tas, alt_m - cfg.terrain_elevation_m);
         }
         if let Some(what) = next.non_finite_part() {
             return Err(self.diagnose_step(t0, what));
         }
         self.state = next;
         if self.model.flow_rates_needed {
-            self.flow_rates_radps = k1.flow_rates_radps;
+            self.flow_rates_radps = flow_rates_radps;
         }
         self.steps += 1;
         Ok(())

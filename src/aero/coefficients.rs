@@ -459,7 +459,7 @@ impl TableAero {
 
     /// [`Self::evaluate`] with the breakpoint searches started from `hints` (updated):
     /// the same coefficients, found faster when the variables moved little.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate_hinted(&self, vars: &AeroVars, hints: &mut LocateHints) -> AeroCoefficients {
         // The located cells live on the stack in an array just large enough (zeroing
         // a 48-entry array on every call cost more than a small model's arithmetic).
@@ -488,7 +488,7 @@ impl TableAero {
     }
 
     /// [`Self::evaluate`] with at most `N` locators.
-    #[inline]
+    #[inline(always)]
     fn evaluate_located<const N: usize>(
         &self,
         vars: &AeroVars,

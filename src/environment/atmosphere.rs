@@ -177,6 +177,14 @@ impl Us1976 {
         }
     }
 
+    /// [`Self::at_geometric`] out of line: the anchored evaluation's fallback, kept out of
+    /// the step's inlined code.
+    #[cold]
+    #[inline(never)]
+    fn at_geometric_cold(&self, alt_m: f64) -> AirState {
+        self.at_geometric(alt_m)
+    }
+
     /// The air at a geometric altitude, exactly, with what
     /// [`at_geometric_near`](Self::at_geometric_near) needs to evaluate altitudes near it.
     pub fn anchor(&self, alt_m: f64) -> AtmosphereAnchor {
@@ -248,7 +256,7 @@ impl Us1976 {
             && self.sea_level_pressure_pa == a.sea_level_pressure_pa
             && (MIN_ALT_M..=80_000.0).contains(&alt_m))
         {
-            return self.at_geometric(alt_m);
+            return self.at_geometric_cold(alt_m);
         }
         let i = a.layer;
         let tm = self.base_t_k[i] + LAYER_LAPSE_K_PER_M[i] * (h - LAYER_H_M[i]);
