@@ -55,7 +55,7 @@ impl RigidBodyState {
     /// Rescales the attitude quaternion to unit norm.
     #[inline]
     pub fn renormalize(&mut self) {
-        self.q_ecef_to_body = self.q_ecef_to_body.normalized();
+        self.q_ecef_to_body = self.q_ecef_to_body.renormalized();
     }
 
     /// The first non-finite part of the state, if any (for the step's check).
@@ -86,28 +86,13 @@ impl RigidBodyState {
 }
 
 impl RigidBodyDerivative {
-    /// `Σ kᵢ dᵢ`, for the integrators.
-    #[inline]
-    pub fn weighted4(d: [&Self; 4], k: [f64; 4]) -> Self {
-        let mut q = Quat::new(0.0, 0.0, 0.0, 0.0);
-        for i in 0..4 {
-            q = q.add_scaled(&d[i].d_q, k[i]);
-        }
-        Self {
-            d_pos_ecef_mps: d[0].d_pos_ecef_mps * k[0]
-                + d[1].d_pos_ecef_mps * k[1]
-                + d[2].d_pos_ecef_mps * k[2]
-                + d[3].d_pos_ecef_mps * k[3],
-            d_v_ecef_mps2: d[0].d_v_ecef_mps2 * k[0]
-                + d[1].d_v_ecef_mps2 * k[1]
-                + d[2].d_v_ecef_mps2 * k[2]
-                + d[3].d_v_ecef_mps2 * k[3],
-            d_q: q,
-            d_omega_body_radps2: d[0].d_omega_body_radps2 * k[0]
-                + d[1].d_omega_body_radps2 * k[1]
-                + d[2].d_omega_body_radps2 * k[2]
-                + d[3].d_omega_body_radps2 * k[3],
-        }
+    /// `self + w · d`, for the integrators' weighted sums of stage derivatives.
+    #[inline(always)]
+    pub fn accumulate(&mut self, d: &Self, w: f64) {
+        self.d_pos_ecef_mps += d.d_pos_ecef_mps * w;
+        self.d_v_ecef_mps2 += d.d_v_ecef_mps2 * w;
+        self.d_q = self.d_q.add_scaled(&d.d_q, w);
+        self.d_omega_body_radps2 += d.d_omega_body_radps2 * w;
     }
 }
 
@@ -281,7 +266,10 @@ mod tests {
             let k2 = f(&s.add_scaled(&k1, dt / 2.0));
             let k3 = f(&s.add_scaled(&k2, dt / 2.0));
             let k4 = f(&s.add_scaled(&k3, dt));
-            let d = RigidBodyDerivative::weighted4([&k1, &k2, &k3, &k4], [1.0, 2.0, 2.0, 1.0]);
+            let mut d = k1;
+            for (k, w) in [(&k2, 2.0), (&k3, 2.0), (&k4, 1.0)] {
+                d.accumulate(k, w);
+            }
             s = s.add_scaled(&d, dt / 6.0);
             s.renormalize();
         }

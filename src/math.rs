@@ -107,6 +107,22 @@ impl Quat {
         Self::new(self.w * k, self.x * k, self.y * k, self.z * k)
     }
 
+    /// This quaternion scaled to unit norm, for one already near it (after an integration
+    /// step): within 1e-6 of unit squared norm by the series of `1/√(1+δ)` to δ² (the
+    /// first neglected term, 5/16·δ³, is below 4e-19), which spares the square root and
+    /// the division on the step's critical path; [`Self::normalized`] farther away.
+    #[inline]
+    pub fn renormalized(&self) -> Self {
+        let n2 = self.norm_squared();
+        let d = n2 - 1.0;
+        let k = if d.abs() < 1e-6 {
+            1.0 + d * (-0.5 + 0.375 * d)
+        } else {
+            1.0 / n2.sqrt()
+        };
+        Self::new(self.w * k, self.x * k, self.y * k, self.z * k)
+    }
+
     /// The inverse rotation (`q_b_to_a` from `q_a_to_b`), for a unit quaternion.
     #[inline]
     pub fn conjugate(&self) -> Self {

@@ -172,16 +172,12 @@ impl EngineState {
 }
 
 impl EngineStateDerivative {
-    /// `Σ kᵢ dᵢ` (for RK4 combinations).
+    /// `self + w · d` (for the integrators' weighted sums).
     #[inline]
-    pub fn weighted4(d: [&Self; 4], k: [f64; 4]) -> Self {
-        let mut s = Self::default();
-        for i in 0..4 {
-            s.d_omega_radps2 += k[i] * d[i].d_omega_radps2;
-            s.d_blade_angle_radps += k[i] * d[i].d_blade_angle_radps;
-            s.d_governor_integral_radps += k[i] * d[i].d_governor_integral_radps;
-        }
-        s
+    pub fn accumulate(&mut self, d: &Self, w: f64) {
+        self.d_omega_radps2 += w * d.d_omega_radps2;
+        self.d_blade_angle_radps += w * d.d_blade_angle_radps;
+        self.d_governor_integral_radps += w * d.d_governor_integral_radps;
     }
 }
 
@@ -192,9 +188,8 @@ impl OdeState for EngineState {
         EngineState::add_scaled(self, d, k)
     }
     #[inline]
-    fn rk4_combine(&self, k: [&EngineStateDerivative; 4], h: f64) -> Self {
-        let d = EngineStateDerivative::weighted4(k, [1.0, 2.0, 2.0, 1.0]);
-        EngineState::add_scaled(self, &d, h / 6.0)
+    fn accumulate(acc: &mut EngineStateDerivative, d: &EngineStateDerivative, w: f64) {
+        acc.accumulate(d, w);
     }
 }
 
@@ -289,7 +284,7 @@ pub fn derivative_with(
 
 /// [`derivative_with`] with the table searches started from `hints` (updated): the same
 /// result, found faster when the engine's state moved little since the last evaluation.
-#[inline]
+#[inline(always)]
 pub fn derivative_hinted(
     model: &PropulsionModel,
     inputs: &EngineInputs,
@@ -363,12 +358,11 @@ pub fn settle(
     let n = (duration_s / dt_s).ceil().max(0.0) as usize;
     let mut x = *initial;
     for _ in 0..n {
-        let f = |s: &EngineState| derivative(model, inputs, s).0;
-        let k1 = f(&x);
-        let k2 = f(&x.add_scaled(&k1, 0.5 * dt_s));
-        let k3 = f(&x.add_scaled(&k2, 0.5 * dt_s));
-        let k4 = f(&x.add_scaled(&k3, dt_s));
-        x = x.rk4_combine([&k1, &k2, &k3, &k4], dt_s);
+        x = crate::dynamics::Integrator::Rk4
+            .step(&x, 0.0, dt_s, |_, _, s: &EngineState| {
+                derivative(model, inputs, s).0
+            })
+            .0;
     }
     x
 }

@@ -131,18 +131,10 @@ impl OdeState for VehicleState {
         }
     }
     #[inline]
-    fn rk4_combine(&self, k: [&VehicleDerivative; 4], h: f64) -> Self {
-        let body = RigidBodyDerivative::weighted4(
-            [&k[0].body, &k[1].body, &k[2].body, &k[3].body],
-            [1.0, 2.0, 2.0, 1.0],
-        );
-        let mut aux = self.aux;
-        for (i, a) in aux.iter_mut().enumerate() {
-            *a += h / 6.0 * (k[0].aux[i] + 2.0 * k[1].aux[i] + 2.0 * k[2].aux[i] + k[3].aux[i]);
-        }
-        Self {
-            body: self.body.add_scaled(&body, h / 6.0),
-            aux,
+    fn accumulate(acc: &mut VehicleDerivative, d: &VehicleDerivative, w: f64) {
+        RigidBodyDerivative::accumulate(&mut acc.body, &d.body, w);
+        for (a, da) in acc.aux.iter_mut().zip(&d.aux) {
+            *a += w * da;
         }
     }
     #[inline]
@@ -339,6 +331,7 @@ pub fn evaluate<E: Environment>(
         t_s,
         &state.body,
         &state.aux,
+        true,
         None,
         scratch,
     )
@@ -368,6 +361,7 @@ pub fn derivative<E: Environment>(
         t_s,
         &state.body,
         &state.aux,
+        true,
         anchor,
         scratch,
     );
@@ -547,6 +541,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     t_s: f64,
     body: &RigidBodyState,
     aux: &[f64; MAX_AUX],
+    engine_states: bool,
     anchor: Option<&Anchor>,
     scratch: &mut Scratch,
 ) -> Evaluation {
@@ -655,7 +650,11 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
     let mut power_pct = 0.0;
     let mut engines = [crate::propulsion::EngineOutputs::default(); crate::aircraft::MAX_ENGINES];
     let mut h_rotors_body = Vector3::zeros();
-    if let Propulsion::Piston(list) = &model.propulsion {
+    // (`engine_states` false: the vehicle has none, so neither has it piston engines;
+    // the stages' code then leaves them out.)
+    if let Propulsion::Piston(list) = &model.propulsion
+        && engine_states
+    {
         use crate::aircraft::PISTON_STATES;
         let air_factors = crate::propulsion::piston::AirFactors::new(&air.air);
         for (i, (inst, pm)) in list.iter().enumerate() {
@@ -933,6 +932,8 @@ impl InitialCondition {
 /// ([`BodyOnly`]), which spares carrying and combining [`MAX_AUX`] unused states in every
 /// stage (a tenth of the NESC brick's step).
 trait StageState: OdeState + Copy {
+    /// Whether the vehicle may have integrated engine states.
+    const ENGINE_STATES: bool;
     /// The rigid body and the auxiliary states the evaluation reads.
     fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]);
     /// The part of a vehicle's derivative this state integrates.
@@ -940,6 +941,7 @@ trait StageState: OdeState + Copy {
 }
 
 impl StageState for VehicleState {
+    const ENGINE_STATES: bool = true;
     #[inline]
     fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]) {
         (&self.body, &self.aux)
@@ -960,6 +962,7 @@ struct BodyOnly<'a> {
 
 /// The derivative of a [`BodyOnly`] state, with the flow-angle rates the next step's
 /// α̇/β̇ terms read.
+#[derive(Clone, Copy)]
 struct BodyRates {
     body: RigidBodyDerivative,
     flow_rates_radps: [f64; 2],
@@ -975,15 +978,8 @@ impl OdeState for BodyOnly<'_> {
         }
     }
     #[inline]
-    fn rk4_combine(&self, k: [&BodyRates; 4], h: f64) -> Self {
-        let body = RigidBodyDerivative::weighted4(
-            [&k[0].body, &k[1].body, &k[2].body, &k[3].body],
-            [1.0, 2.0, 2.0, 1.0],
-        );
-        Self {
-            body: self.body.add_scaled(&body, h / 6.0),
-            aux: self.aux,
-        }
+    fn accumulate(acc: &mut BodyRates, d: &BodyRates, w: f64) {
+        RigidBodyDerivative::accumulate(&mut acc.body, &d.body, w);
     }
     #[inline]
     fn renormalize(&mut self) {
@@ -992,6 +988,7 @@ impl OdeState for BodyOnly<'_> {
 }
 
 impl StageState for BodyOnly<'_> {
+    const ENGINE_STATES: bool = false;
     #[inline]
     fn parts(&self) -> (&RigidBodyState, &[f64; MAX_AUX]) {
         (&self.body, self.aux)
@@ -1026,7 +1023,18 @@ fn integrate<E: Environment, S: StageState>(
     let mut start: Option<(f64, f64)> = None;
     let (next, k1) = cfg.integrator.step(x, t0, cfg.dt_s, |_, t, x| {
         let (body, aux) = x.parts();
-        let e = evaluate_impl::<E, false>(model, cfg, env, inputs, t, body, aux, anchor, scratch);
+        let e = evaluate_impl::<E, false>(
+            model,
+            cfg,
+            env,
+            inputs,
+            t,
+            body,
+            aux,
+            S::ENGINE_STATES,
+            anchor,
+            scratch,
+        );
         start.get_or_insert((e.pos.alt_m, e.tas_mps));
         S::rates(e.derivative)
     });
@@ -1142,6 +1150,7 @@ impl<E: Environment> Simulation<E> {
             t,
             &self.state.body,
             &self.state.aux,
+            true,
             self.anchor.as_ref(),
             &mut self.scratch,
         )

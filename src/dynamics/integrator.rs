@@ -8,11 +8,12 @@
 /// A state that can be advanced by a derivative.
 pub trait OdeState: Sized {
     /// Its time derivative.
-    type Derivative;
+    type Derivative: Clone;
     /// `self + k · d`.
     fn add_scaled(&self, d: &Self::Derivative, k: f64) -> Self;
-    /// `self + h/6 · (k1 + 2 k2 + 2 k3 + k4)`.
-    fn rk4_combine(&self, k: [&Self::Derivative; 4], h: f64) -> Self;
+    /// `acc + w · d`: the weighted sum of a step's stage derivatives (RK4:
+    /// `k1 + 2 k2 + 2 k3 + k4`, summed in that order from `k1`).
+    fn accumulate(acc: &mut Self::Derivative, d: &Self::Derivative, w: f64);
     /// Brings the state back onto its manifold after a step (e.g. a unit quaternion).
     fn renormalize(&mut self) {}
 }
@@ -50,33 +51,46 @@ impl Integrator {
     /// diagnosis of a non-finite state names the first that produced one). Returns the
     /// new state and the stage-0 derivative (the derivative at `x`).
     ///
-    /// The derivative cannot fail: each is written where the integrator keeps it. A
-    /// fallible closure, returning a `Result` moved out by `?`, cost a quarter of the NESC
-    /// brick's step once its derivative outgrew what the compiler moves inline (a
-    /// vehicle's derivative is over 200 bytes: the moves became `memcpy` calls).
+    /// The stages are one loop with one call of `f`. The derivative cannot fail: each is
+    /// written where the integrator keeps it (a fallible closure, returning a `Result`
+    /// moved out by `?`, cost a quarter of the NESC brick's step once its derivative
+    /// outgrew what the compiler moves inline: a vehicle's derivative is over 200 bytes,
+    /// and the moves became `memcpy` calls).
     #[inline]
     pub fn step<S, F>(self, x: &S, t_s: f64, h_s: f64, mut f: F) -> (S, S::Derivative)
     where
         S: OdeState,
         F: FnMut(usize, f64, &S) -> S::Derivative,
     {
-        match self {
-            Integrator::Rk4 => {
-                let k1 = f(0, t_s, x);
-                let k2 = f(1, t_s + 0.5 * h_s, &x.add_scaled(&k1, 0.5 * h_s));
-                let k3 = f(2, t_s + 0.5 * h_s, &x.add_scaled(&k2, 0.5 * h_s));
-                let k4 = f(3, t_s + h_s, &x.add_scaled(&k3, h_s));
-                let mut y = x.rk4_combine([&k1, &k2, &k3, &k4], h_s);
-                y.renormalize();
-                (y, k1)
+        // Stage i is evaluated at t + c[i]·h from x + c[i]·h·k(i-1) and weighs w[i];
+        // the step is x + h/div·Σ w[i]·k(i).
+        let (stages, c, w, div): (usize, [f64; 4], [f64; 4], f64) = match self {
+            Integrator::Rk4 => (4, [0.0, 0.5, 0.5, 1.0], [1.0, 2.0, 2.0, 1.0], 6.0),
+            Integrator::Euler => (1, [0.0; 4], [1.0; 4], 1.0),
+        };
+        let mut first: Option<S::Derivative> = None;
+        let mut sum: Option<S::Derivative> = None;
+        let mut stage_x: Option<S> = None;
+        for i in 0..stages {
+            let k = f(i, t_s + c[i] * h_s, stage_x.as_ref().unwrap_or(x));
+            if i + 1 < stages {
+                stage_x = Some(x.add_scaled(&k, c[i + 1] * h_s));
             }
-            Integrator::Euler => {
-                let k1 = f(0, t_s, x);
-                let mut y = x.add_scaled(&k1, h_s);
-                y.renormalize();
-                (y, k1)
+            match sum.as_mut() {
+                Some(acc) => S::accumulate(acc, &k, w[i]),
+                // w[0] = 1: the sum starts as k1 itself.
+                None => {
+                    sum = Some(k.clone());
+                    first = Some(k);
+                }
             }
         }
+        let (Some(sum), Some(k1)) = (sum, first) else {
+            unreachable!("every integrator has at least one stage")
+        };
+        let mut y = x.add_scaled(&sum, h_s / div);
+        y.renormalize();
+        (y, k1)
     }
 }
 
@@ -91,9 +105,9 @@ mod tests {
         fn add_scaled(&self, d: &[f64; 2], k: f64) -> Self {
             Osc([self.0[0] + k * d[0], self.0[1] + k * d[1]])
         }
-        fn rk4_combine(&self, k: [&[f64; 2]; 4], h: f64) -> Self {
-            let c = |i: usize| k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i];
-            Osc([self.0[0] + h / 6.0 * c(0), self.0[1] + h / 6.0 * c(1)])
+        fn accumulate(acc: &mut [f64; 2], d: &[f64; 2], w: f64) {
+            acc[0] += w * d[0];
+            acc[1] += w * d[1];
         }
     }
 

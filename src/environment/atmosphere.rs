@@ -122,7 +122,15 @@ impl Us1976 {
     /// The air at a geometric altitude above mean sea level.
     #[inline]
     pub fn at_geometric(&self, alt_m: f64) -> AirState {
-        let (z, h, i, tm) = self.locate(alt_m);
+        let (tm, p_std) = self.standard_day(alt_m);
+        self.state(alt_m.clamp(MIN_ALT_M, MAX_ALT_M), tm, p_std)
+    }
+
+    /// The standard day's molecular-scale temperature (K) and pressure (Pa) at a
+    /// geometric altitude (clamped to the modelled range).
+    #[inline]
+    fn standard_day(&self, alt_m: f64) -> (f64, f64) {
+        let (_, h, i, tm) = self.locate(alt_m);
         let l = LAYER_LAPSE_K_PER_M[i];
         let tb = self.base_t_k[i];
         let dh = h - LAYER_H_M[i];
@@ -133,7 +141,7 @@ impl Us1976 {
             // the cost of the general `powf`.
             self.base_p_pa[i] * ((G0 * M0 / (R_STAR * l)) * (tb / tm).ln()).exp()
         };
-        self.state(z, tm, p_std)
+        (tm, p_std)
     }
 
     /// A geometric altitude's place in the standard: the altitude clamped to the modelled
@@ -177,18 +185,19 @@ impl Us1976 {
         }
     }
 
-    /// [`Self::at_geometric`] out of line: the anchored evaluation's fallback, kept out of
-    /// the step's inlined code.
+    /// [`Self::standard_day`] out of line: the anchored evaluation's fallback, kept out of
+    /// the step's inlined code (and returning in registers, so that the two paths' air
+    /// is assembled in one place).
     #[cold]
     #[inline(never)]
-    fn at_geometric_cold(&self, alt_m: f64) -> AirState {
-        self.at_geometric(alt_m)
+    fn standard_day_cold(&self, alt_m: f64) -> (f64, f64) {
+        self.standard_day(alt_m)
     }
 
     /// The air at a geometric altitude, exactly, with what
     /// [`at_geometric_near`](Self::at_geometric_near) needs to evaluate altitudes near it.
     pub fn anchor(&self, alt_m: f64) -> AtmosphereAnchor {
-        let (z, h, i, tm_std) = self.locate(alt_m);
+        let (z, _, i, tm_std) = self.locate(alt_m);
         let l = LAYER_LAPSE_K_PER_M[i];
         let air = self.at_geometric(z);
         let p_std = air.pressure_pa / (self.sea_level_pressure_pa / P0_PA);
@@ -213,27 +222,51 @@ impl Us1976 {
             };
             coef[j] = coef[j - 1] * c;
         }
+        // Density, ρ/ρ_a = (p/p_a)·(Tm_a/Tm). In a gradient layer Tm = Tm_a·(1 + κ·u)
+        // with κ = Tm_std,a / Tm_a (the day's offset is not scaled by the lapse), so the
+        // density's series is the pressure's times Σ (-κ u)^j; in an isothermal layer it
+        // is the pressure's. |κ·u| < 0.01 within ANCHOR_DZ_M in the gradient layers, so
+        // the product's first neglected term is below 1e-16 of the value.
+        let tm_a = tm_std + self.temperature_offset_k;
+        let kappa = if l == 0.0 { 0.0 } else { tm_std / tm_a };
+        let mut density_coef = [0.0; ANCHOR_DEGREE + 1];
+        for (j, d) in density_coef.iter_mut().enumerate() {
+            let mut neg_kappa_k = 1.0;
+            for k in 0..=j {
+                *d += coef[j - k] * neg_kappa_k;
+                neg_kappa_k *= -kappa;
+            }
+        }
+        // u from the geometric offset dz, without the geopotential altitude's division:
+        // h - h_a = R0²·dz / ((R0 + z)(R0 + z_a)) = (R0 / (R0 + z_a))²·dz / (1 + ε) with
+        // ε = dz / (R0 + z_a), |ε| < 4e-5: to ε³ (the next term is below 3e-18).
+        let inv_r = 1.0 / (R0_M + z);
+        let du_dz = du_dh * (R0_M * inv_r) * (R0_M * inv_r);
+        // The layer's edges as geometric altitudes (z = R0·h / (R0 - h)).
+        let z_of = |h: f64| R0_M * h / (R0_M - h);
         // Served: the same layer, within ANCHOR_DZ_M, below the molecular-weight
         // region and inside the modelled range (no clamping).
         let serves = (MIN_ALT_M..=80_000.0).contains(&alt_m);
         AtmosphereAnchor {
             alt_m,
             air,
-            h_m: h,
-            layer: i,
-            h_lo_m: if i == 0 {
+            z_lo_m: if i == 0 {
                 f64::NEG_INFINITY
             } else {
-                LAYER_H_M[i]
+                z_of(LAYER_H_M[i])
             },
-            h_hi_m: if i == 6 {
+            z_hi_m: if i == 6 {
                 f64::INFINITY
             } else {
-                LAYER_H_M[i + 1]
+                z_of(LAYER_H_M[i + 1])
             },
+            tm_std_k: tm_std,
+            dtm_du_k: if l == 0.0 { 0.0 } else { tm_std },
             p_std_pa: p_std,
-            du_dh,
+            du_dz,
+            inv_r_m: inv_r,
             coef,
+            density_coef,
             max_dz_m: if serves { ANCHOR_DZ_M } else { -1.0 },
             temperature_offset_k: self.temperature_offset_k,
             sea_level_pressure_pa: self.sea_level_pressure_pa,
@@ -246,29 +279,35 @@ impl Us1976 {
     /// The pressure is carried from the anchor by its series, which converge to rounding
     /// within [`ANCHOR_DZ_M`] in every layer. Falls back to the exact evaluation farther away,
     /// in another layer, above 80 km, or for an anchor of another day.
-    #[inline]
+    #[inline(always)]
     pub fn at_geometric_near(&self, alt_m: f64, a: &AtmosphereAnchor) -> AirState {
-        let h = Self::geopotential_m(alt_m);
-        if !((alt_m - a.alt_m).abs() <= a.max_dz_m
-            && h >= a.h_lo_m
-            && h < a.h_hi_m
+        let dz = alt_m - a.alt_m;
+        if !(dz.abs() <= a.max_dz_m
+            && alt_m >= a.z_lo_m
+            && alt_m < a.z_hi_m
             && self.temperature_offset_k == a.temperature_offset_k
             && self.sea_level_pressure_pa == a.sea_level_pressure_pa
             && (MIN_ALT_M..=80_000.0).contains(&alt_m))
         {
-            return self.at_geometric_cold(alt_m);
+            let (tm_std, p_std) = self.standard_day_cold(alt_m);
+            return self.state(alt_m.clamp(MIN_ALT_M, MAX_ALT_M), tm_std, p_std);
         }
-        let i = a.layer;
-        let tm = self.base_t_k[i] + LAYER_LAPSE_K_PER_M[i] * (h - LAYER_H_M[i]);
-        let u = a.du_dh * (h - a.h_m);
-        // Estrin's scheme: the degree-8 polynomial in four levels of multiply-adds
-        // instead of eight dependent ones.
-        let b = &a.coef;
+        let eps = dz * a.inv_r_m;
+        let u = a.du_dz * dz * (1.0 - eps * (1.0 - eps * (1.0 - eps)));
+        let tm_std = a.tm_std_k + a.dtm_du_k * u;
+        // Estrin's scheme: each degree-8 polynomial in four levels of multiply-adds
+        // instead of eight dependent ones; the two share the powers of u.
         let (u2, u4) = (u * u, u * u * (u * u));
-        let low = (b[0] + b[1] * u) + (b[2] + b[3] * u) * u2;
-        let high = (b[4] + b[5] * u) + (b[6] + b[7] * u) * u2;
-        let ratio = low + (high + b[8] * u4) * u4;
-        self.state(alt_m, tm, a.p_std_pa * ratio)
+        let estrin = |b: &[f64; ANCHOR_DEGREE + 1]| {
+            let low = (b[0] + b[1] * u) + (b[2] + b[3] * u) * u2;
+            let high = (b[4] + b[5] * u) + (b[6] + b[7] * u) * u2;
+            low + (high + b[8] * u4) * u4
+        };
+        let p_std = a.p_std_pa * estrin(&a.coef);
+        let density = a.air.density_kgm3 * estrin(&a.density_coef);
+        let mut air = self.state(alt_m, tm_std, p_std);
+        air.density_kgm3 = density;
+        air
     }
 }
 
@@ -304,13 +343,19 @@ pub struct AtmosphereAnchor {
     pub alt_m: f64,
     /// The air there.
     pub air: AirState,
-    h_m: f64,
-    layer: usize,
-    h_lo_m: f64,
-    h_hi_m: f64,
+    /// The layer's edges, geometric altitude, m.
+    z_lo_m: f64,
+    z_hi_m: f64,
+    /// The standard day's molecular-scale temperature at the anchor and its rate in u, K.
+    tm_std_k: f64,
+    dtm_du_k: f64,
     p_std_pa: f64,
-    du_dh: f64,
+    /// u per metre of geometric altitude at the anchor, and 1 / (R0 + z_a).
+    du_dz: f64,
+    inv_r_m: f64,
+    /// The pressure's and the density's series in u.
     coef: [f64; ANCHOR_DEGREE + 1],
+    density_coef: [f64; ANCHOR_DEGREE + 1],
     max_dz_m: f64,
     temperature_offset_k: f64,
     sea_level_pressure_pa: f64,
@@ -432,8 +477,9 @@ mod tests {
             );
         }
         // The exact evaluation itself is within 5.4e-15 of 40-digit arithmetic here
-        // (exp(k·ln x) with k up to 34 in the 20-32 km layer), the anchored one within
-        // 4.2e-15: they differ by up to 7.1e-15.
+        // (exp(k·ln x) with k up to 34 in the 20-32 km layer). The anchored one, with
+        // pressure and density each by its series, differs from it by up to 7.6e-15
+        // (7.1e-15 when the density was the pressure's quotient).
         println!("worst relative difference {worst:e}");
         assert!(worst < 1e-14, "worst relative difference {worst}");
     }

@@ -45,9 +45,21 @@ impl WindField {
         }
     }
 
-    /// The air-mass velocity at a geometric altitude, NED axes, m/s.
-    #[inline]
+    /// The air-mass velocity at a geometric altitude, NED axes, m/s. Calm and steady
+    /// winds are inlined where the step reads them; a wind varying with height is
+    /// interpolated out of line.
+    #[inline(always)]
     pub fn wind_ned_mps(&self, alt_m: f64) -> Vector3<f64> {
+        match self {
+            WindField::Calm => Vector3::zeros(),
+            WindField::Steady { wind_ned_mps } => *wind_ned_mps,
+            _ => self.varying_wind_ned_mps(alt_m),
+        }
+    }
+
+    /// [`Self::wind_ned_mps`] of the winds that vary with height.
+    #[inline(never)]
+    fn varying_wind_ned_mps(&self, alt_m: f64) -> Vector3<f64> {
         match self {
             WindField::Calm => Vector3::zeros(),
             WindField::Steady { wind_ned_mps } => *wind_ned_mps,

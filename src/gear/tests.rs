@@ -111,13 +111,11 @@ impl OdeState for Body {
             omega_body_radps: self.omega_body_radps + d.d_omega * k,
         }
     }
-    fn rk4_combine(&self, k: [&BodyRate; 4], h: f64) -> Self {
-        let w = [1.0, 2.0, 2.0, 1.0];
-        let mut s = *self;
-        for i in 0..4 {
-            s = s.add_scaled(k[i], h / 6.0 * w[i]);
-        }
-        s
+    fn accumulate(acc: &mut BodyRate, d: &BodyRate, w: f64) {
+        acc.d_pos += d.d_pos * w;
+        acc.d_v += d.d_v * w;
+        acc.d_q = acc.d_q.add_scaled(&d.d_q, w);
+        acc.d_omega += d.d_omega * w;
     }
     fn renormalize(&mut self) {
         self.q = self.q.normalized();
