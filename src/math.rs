@@ -462,6 +462,37 @@ mod tests {
         assert!((e.psi_rad - 1.0).abs() < 1e-12, "{e:?}");
     }
 
+    /// Near unit norm (where an integration step leaves an attitude quaternion) the
+    /// series renormalisation is the exact one to within an ulp; farther away it is the
+    /// exact one.
+    #[test]
+    fn renormalized_is_normalized() {
+        let q = Quat::from_euler(Euler {
+            phi_rad: 0.3,
+            theta_rad: -1.1,
+            psi_rad: 2.5,
+        });
+        let mut worst: f64 = 0.0;
+        for k in [
+            1.0,
+            1.0 + 1e-15,
+            1.0 - 3e-13,
+            1.0 + 2e-9,
+            1.0 - 4.9e-7,
+            1.0 + 4.9e-7,
+        ] {
+            let p = Quat::new(q.w * k, q.x * k, q.y * k, q.z * k);
+            let (a, b) = (p.renormalized(), p.normalized());
+            for (x, y) in [(a.w, b.w), (a.x, b.x), (a.y, b.y), (a.z, b.z)] {
+                worst = worst.max((x - y).abs());
+            }
+            assert!((a.norm_squared() - 1.0).abs() < 4.0 * f64::EPSILON, "{k}");
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "worst difference {worst:e}");
+        let far = Quat::new(q.w * 3.0, q.x * 3.0, q.y * 3.0, q.z * 3.0);
+        assert_eq!(far.renormalized(), far.normalized());
+    }
+
     #[test]
     fn wrapping() {
         assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);

@@ -1339,6 +1339,105 @@ mod tests {
         assert_eq!(sim.steps(), 1);
     }
 
+    /// An environment whose wind depends on latitude (not height-only), for the stages'
+    /// positions.
+    #[derive(Debug, Clone)]
+    struct JetStream(StandardEnvironment);
+
+    impl Environment for JetStream {
+        fn air_at(&self, pos: &GeodeticTrig, t_s: f64) -> AirSample {
+            let mut air = self.0.air_at(pos, t_s);
+            // 20 m/s eastwards per unit sine of latitude: 3e-6 m/s per metre north.
+            air.wind_ned_mps = Vector3::new(0.0, 20.0 * pos.sin_lat, 0.0);
+            air
+        }
+        fn atmosphere_anchor(&self, alt_m: f64) -> Option<AtmosphereAnchor> {
+            self.0.atmosphere_anchor(alt_m)
+        }
+        fn air_near(&self, pos: &GeodeticTrig, t_s: f64, a: &AtmosphereAnchor) -> AirSample {
+            let mut air = self.0.air_near(pos, t_s, a);
+            air.wind_ned_mps = Vector3::new(0.0, 20.0 * pos.sin_lat, 0.0);
+            air
+        }
+    }
+
+    /// The step's stages (anchored series, height-only shortcuts, the rigid body alone for
+    /// a vehicle without engine states) integrate what the full evaluation from exact
+    /// conversions integrates: one second of the brick (no engine states) and of the
+    /// P68B (engine states, near the ground with its gear), in calm air, in a wind and in
+    /// a wind varying with latitude, agree with RK4 over `evaluate` without an anchor.
+    #[test]
+    fn the_stages_integrate_the_full_evaluation() {
+        fn compare<E: Environment + Clone>(name: &str, mut sim: Simulation<E>) {
+            let mut x = sim.state;
+            let (model, cfg, env) = (sim.model.clone(), sim.config, sim.environment.clone());
+            let mut scratch = model.scratch();
+            for _ in 0..120 {
+                let inputs = sim.inputs();
+                let t0 = sim.time_s();
+                x = cfg
+                    .integrator
+                    .step(&x, t0, cfg.dt_s, |_, t, s| {
+                        evaluate(&model, &cfg, &env, &inputs, t, s, &mut scratch).derivative
+                    })
+                    .0;
+                sim.step().unwrap();
+            }
+            let (a, b) = (&sim.state.body, &x.body);
+            let dp = (a.pos_ecef_m - b.pos_ecef_m).norm();
+            let dv = (a.v_ecef_mps - b.v_ecef_mps).norm();
+            let dq = (a.q_ecef_to_body.to_dcm() - b.q_ecef_to_body.to_dcm()).norm();
+            let dw = (a.omega_body_radps - b.omega_body_radps).norm();
+            let daux = (0..MAX_AUX)
+                .map(|i| (sim.state.aux[i] - x.aux[i]).abs())
+                .fold(0.0, f64::max);
+            println!("{name}: {dp:.1e} m {dv:.1e} m/s {dq:.1e} {dw:.1e} rad/s {daux:.1e}");
+            // The anchored conversions agree with the exact ones to 1e-8 m and 1e-14
+            // of the air: over a second, the states agree to rounding amplified by the
+            // dynamics, far below what a stage at the anchor's latitude (3e-6 m/s of
+            // wind per metre of the 200 m anchor radius) or any missing force would do.
+            assert!(dp < 1e-7 && dv < 1e-8, "{name}: {dp} m, {dv} m/s");
+            assert!(dq < 1e-11 && dw < 1e-9, "{name}: {dq} attitude, {dw} rad/s");
+            assert!(daux < 1e-6, "{name}: engine states {daux}");
+        }
+        let brick = || {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
+            let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+            assert_eq!(model.propulsion.state_count(), 0);
+            let ic = InitialCondition {
+                position: Geodetic::from_deg(36.0, -75.7, 9144.0),
+                v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
+                euler: Euler::default(),
+                omega_body_radps: Vector3::new(0.5, -0.3, 0.2),
+                omega_is_inertial: false,
+            };
+            let earth = EarthModel::wgs84();
+            (model, VehicleState::from_body(ic.to_state(&earth)))
+        };
+        let windy = StandardEnvironment {
+            wind: WindField::from_direction(240.0, 15.0),
+            ..Default::default()
+        };
+        for (name, env) in [("calm", StandardEnvironment::default()), ("wind", windy)] {
+            let (model, x) = brick();
+            let sim = Simulation::new(model, SimConfig::default(), env.clone(), x);
+            compare(&format!("brick, {name}"), sim);
+            let (model, x) = brick();
+            let sim = Simulation::new(model, SimConfig::default(), JetStream(env.clone()), x);
+            compare(&format!("brick, {name}, jet stream"), sim);
+            let mut p68b = trimmed_p68b(env.clone());
+            assert!(p68b.model.propulsion.state_count() > 0);
+            compare(&format!("P68B, {name}"), p68b.clone());
+            let mut jet =
+                Simulation::new(p68b.model.clone(), p68b.config, JetStream(env), p68b.state);
+            jet.controls = p68b.controls;
+            compare(&format!("P68B, {name}, jet stream"), jet);
+            // Near the ground: the gear's stage reads the stage's own position.
+            p68b.config.terrain_elevation_m = p68b.evaluate().pos.alt_m - 1.5;
+            compare(&format!("P68B, {name}, touching down"), p68b);
+        }
+    }
+
     /// `Simulation::kinematics` is stages 1 to 4 of `evaluate`: the same numbers, in wind
     /// and turbulence, as the P68B flies (the autopilot measures with it).
     #[test]
