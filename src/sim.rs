@@ -29,7 +29,11 @@
 //! 200 m), which replaces the square roots, divisions, logarithm and exponential of the
 //! exact position and atmosphere by series that agree with them to rounding. So do
 //! [`Simulation::evaluate`] and [`Simulation::kinematics`], the outputs and the
-//! autopilot's measurements, once the first step has made an anchor.
+//! autopilot's measurements, once the first step has made an anchor. In the stages the
+//! anchored position gives the height first, and the latitude and longitude only where
+//! they are read: by an environment that is not height-only
+//! ([`Environment::HEIGHT_ONLY`]), to turn a wind into body axes, by the gear near the
+//! ground. A vehicle without engine states integrates its rigid body alone.
 
 use crate::aero::kinematics as kin;
 use crate::aero::{AeroCoefficients, AeroVar, AeroVars, ForceAxes};
