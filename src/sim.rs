@@ -1178,6 +1178,28 @@ impl<E: Environment> Simulation<E> {
     /// it was before the step and the error names the stage that produced the first
     /// non-finite value.
     pub fn step(&mut self) -> Result<(), StepError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            return unsafe { self.step_avx2() };
+        }
+        self.step_impl()
+    }
+
+    /// [`Self::step`] compiled for AVX2: the VEX encoding of the same IEEE operations
+    /// (nothing is contracted into fused multiply-adds), so the same numbers bit for bit
+    /// (tested). What is compiled so is the step's own code, the integrator's
+    /// combinations and the checks; the stages' evaluation stays out of line and
+    /// portable. Measured on the NESC brick: 311–317 ns a step against 330–369 ns for the
+    /// portable step (A/B, five rounds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_avx2(&mut self) -> Result<(), StepError> {
+        self.step_impl()
+    }
+
+    #[inline(always)]
+    fn step_impl(&mut self) -> Result<(), StepError> {
         let t0 = self.time_s();
         if let Some(d) = self.turbulence.as_mut() {
             let (tas, agl) = self.last_tas_alt;
@@ -1439,6 +1461,51 @@ mod tests {
             // Near the ground: the gear's stage reads the stage's own position.
             p68b.config.terrain_elevation_m = p68b.evaluate().pos.alt_m - 1.5;
             compare(&format!("P68B, {name}, touching down"), p68b);
+        }
+    }
+
+    /// The AVX2-encoded step computes the portable step's numbers bit for bit (the P68B
+    /// with engines, gear near the ground and turbulence; the brick without engine
+    /// states).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_step_is_the_portable_step() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            assert!(std::env::var_os("CI").is_none(), "CI machines have AVX2");
+            println!("SKIP: this CPU has no AVX2");
+            return;
+        }
+        let windy = StandardEnvironment {
+            wind: WindField::from_direction(240.0, 15.0),
+            ..Default::default()
+        };
+        let mut p68b = trimmed_p68b(windy);
+        p68b.set_turbulence(Some(Severity::Moderate), 7);
+        p68b.config.terrain_elevation_m = p68b.evaluate().pos.alt_m - 1.5;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
+        let brick_model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let ic = InitialCondition {
+            position: Geodetic::from_deg(36.0, -75.7, 9144.0),
+            v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
+            euler: Euler::default(),
+            omega_body_radps: Vector3::new(0.5, -0.3, 0.2),
+            omega_is_inertial: false,
+        };
+        let brick = Simulation::new(
+            brick_model,
+            SimConfig::default(),
+            StandardEnvironment::default(),
+            VehicleState::from_body(ic.to_state(&EarthModel::wgs84())),
+        );
+        for (name, mut a) in [("P68B", p68b), ("brick", brick)] {
+            let mut b = a.clone();
+            for _ in 0..240 {
+                a.step_impl().unwrap();
+                // SAFETY: the CPU has AVX2 (checked above).
+                unsafe { b.step_avx2() }.unwrap();
+            }
+            assert_eq!(a.state, b.state, "{name}");
+            assert_eq!(a.evaluate(), b.evaluate(), "{name}");
         }
     }
 
