@@ -276,8 +276,9 @@ impl Us1976 {
     /// The air at a geometric altitude near an [`anchor`](Self::anchor) made by this
     /// atmosphere: the same state as [`at_geometric`](Self::at_geometric) (within 1e-14
     /// relative, its own rounding: see the tests) without its logarithm and exponential.
-    /// The pressure is carried from the anchor by its series, which converge to rounding
-    /// within [`ANCHOR_DZ_M`] in every layer. Falls back to the exact evaluation farther away,
+    /// The pressure and the density are carried from the anchor by their series, which
+    /// converge to rounding within [`ANCHOR_DZ_M`] in every layer, with no division (the
+    /// geopotential altitude's offset is a series in the geometric one too). Falls back to the exact evaluation farther away,
     /// in another layer, above 80 km, or for an anchor of another day.
     #[inline(always)]
     pub fn at_geometric_near(&self, alt_m: f64, a: &AtmosphereAnchor) -> AirState {
