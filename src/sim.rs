@@ -1394,7 +1394,7 @@ mod tests {
     /// a wind varying with latitude, agree with RK4 over `evaluate` without an anchor.
     #[test]
     fn the_stages_integrate_the_full_evaluation() {
-        fn compare<E: Environment + Clone>(name: &str, mut sim: Simulation<E>) {
+        fn compare<E: Environment + Clone>(name: &str, mut sim: Simulation<E>, dq_max: f64) {
             let mut x = sim.state;
             let (model, cfg, env) = (sim.model.clone(), sim.config, sim.environment.clone());
             let mut scratch = model.scratch();
@@ -1422,8 +1422,15 @@ mod tests {
             // of the air: over a second, the states agree to rounding amplified by the
             // dynamics, far below what a stage at the anchor's latitude (3e-6 m/s of
             // wind per metre of the 200 m anchor radius) or any missing force would do.
+            // On the ground the gear's stiffness amplifies the height's 1e-8 m into the
+            // attitude (3e-11 seen), hence `dq_max` 1e-9 there against 1e-11 in the air.
+            // Gear forces turned in the anchor's NED frame instead of the stage's differ
+            // by 3e-7 in the attitude and 1.5e-5 m/s (tried).
             assert!(dp < 1e-7 && dv < 1e-8, "{name}: {dp} m, {dv} m/s");
-            assert!(dq < 1e-11 && dw < 1e-9, "{name}: {dq} attitude, {dw} rad/s");
+            assert!(
+                dq < dq_max && dw < 1e-9,
+                "{name}: {dq} attitude, {dw} rad/s"
+            );
             assert!(daux < 1e-6, "{name}: engine states {daux}");
         }
         let brick = || {
@@ -1447,20 +1454,31 @@ mod tests {
         for (name, env) in [("calm", StandardEnvironment::default()), ("wind", windy)] {
             let (model, x) = brick();
             let sim = Simulation::new(model, SimConfig::default(), env.clone(), x);
-            compare(&format!("brick, {name}"), sim);
+            compare(&format!("brick, {name}"), sim, 1e-11);
             let (model, x) = brick();
             let sim = Simulation::new(model, SimConfig::default(), JetStream(env.clone()), x);
-            compare(&format!("brick, {name}, jet stream"), sim);
+            compare(&format!("brick, {name}, jet stream"), sim, 1e-11);
             let mut p68b = trimmed_p68b(env.clone());
             assert!(p68b.model.propulsion.state_count() > 0);
-            compare(&format!("P68B, {name}"), p68b.clone());
+            compare(&format!("P68B, {name}"), p68b.clone(), 1e-11);
             let mut jet =
                 Simulation::new(p68b.model.clone(), p68b.config, JetStream(env), p68b.state);
             jet.controls = p68b.controls;
-            compare(&format!("P68B, {name}, jet stream"), jet);
-            // Near the ground: the gear's stage reads the stage's own position.
-            p68b.config.terrain_elevation_m = p68b.evaluate().pos.alt_m - 1.5;
-            compare(&format!("P68B, {name}, touching down"), p68b);
+            compare(&format!("P68B, {name}, jet stream"), jet, 1e-11);
+            // On the ground: the gear's stage reads the stage's own position. The terrain
+            // is raised until the wheels carry weight, then 5 cm more.
+            let alt_m = p68b.evaluate().pos.alt_m;
+            let mut h_m = 3.0;
+            while {
+                p68b.config.terrain_elevation_m = alt_m - h_m;
+                !p68b.evaluate().on_ground()
+            } {
+                h_m -= 0.01;
+                assert!(h_m > 0.0, "the wheels never touch");
+            }
+            p68b.config.terrain_elevation_m += 0.05;
+            println!("P68B wheels touch with the CG {h_m:.2} m above the terrain");
+            compare(&format!("P68B, {name}, touching down"), p68b, 1e-9);
         }
     }
 
