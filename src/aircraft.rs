@@ -123,6 +123,25 @@ impl AeroModel {
         }
     }
 
+    /// Whether the model reads the variable `v`.
+    pub fn reads(&self, v: AeroVar) -> bool {
+        match self {
+            AeroModel::None => false,
+            AeroModel::Table(t) => t.uses(v),
+            AeroModel::DaveMl(d) => d.inputs.iter().any(|i| i.var == v),
+        }
+    }
+
+    /// Whether the model has force coefficients (a model of moments only, like the NESC
+    /// brick's damping, has none, so the step need not turn a zero force into body axes).
+    pub fn has_forces(&self) -> bool {
+        match self {
+            AeroModel::None => false,
+            AeroModel::Table(t) => t.has_force_terms(),
+            AeroModel::DaveMl(_) => true,
+        }
+    }
+
     /// Whether the model reads the flow angles (alpha, beta), so the step must compute them.
     pub fn needs_flow_angles(&self) -> bool {
         match self {
@@ -272,6 +291,20 @@ pub struct VehicleModel {
     pub flow_angles_needed: bool,
     /// Whether the aerodynamics have α̇ or β̇ terms (computed once at load).
     pub flow_rates_needed: bool,
+    /// Whether the aerodynamics or the propulsion read the Mach number (computed once at
+    /// load).
+    ///
+    /// This and the next two spare a vehicle's stages what it does not read. On the
+    /// NESC brick, leaving out the Mach number (a square root and a division) took 11 to
+    /// 21 ns off a 300 ns step in A/B runs, more than its instructions' share: the
+    /// divider is one unit, shared by the divisions the derivative waits for (a likely
+    /// reason, not a measured one: this host has no performance counters). The outputs
+    /// ([`crate::sim::Simulation::evaluate`]) carry every value always.
+    pub mach_needed: bool,
+    /// Whether the aerodynamics have force coefficients ([`AeroModel::has_forces`]).
+    pub aero_forces_needed: bool,
+    /// Whether the aerodynamics read the height over the span (ground effect).
+    pub height_over_span_needed: bool,
     /// The DIS entity type (kind, domain, country, category, subcategory, specific,
     /// extra) the federate publishes; `[1, 2, 0, 0, 0, 0, 0]` (an air platform) when the
     /// file does not say.

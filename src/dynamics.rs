@@ -58,6 +58,21 @@ impl RigidBodyState {
         self.q_ecef_to_body = self.q_ecef_to_body.renormalized();
     }
 
+    /// True when every component is finite (the step's check: [`Self::non_finite_part`]
+    /// names the part when it is not).
+    #[inline(always)]
+    pub fn is_finite(&self) -> bool {
+        let (r, v, q, w) = (
+            &self.pos_ecef_m,
+            &self.v_ecef_mps,
+            &self.q_ecef_to_body,
+            &self.omega_body_radps,
+        );
+        crate::math::all_finite([
+            r.x, r.y, r.z, v.x, v.y, v.z, q.w, q.x, q.y, q.z, w.x, w.y, w.z,
+        ])
+    }
+
     /// The first non-finite part of the state, if any (for the step's check).
     pub fn non_finite_part(&self) -> Option<&'static str> {
         if !self.pos_ecef_m.iter().all(|x| x.is_finite()) {

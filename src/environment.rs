@@ -72,10 +72,15 @@ impl Environment for StandardEnvironment {
     /// The US 1976 atmosphere and the wind field are functions of height.
     const HEIGHT_ONLY: bool = true;
 
-    #[inline]
+    /// Inlined, with the standard day's logarithm and exponential out of line: in the
+    /// step's stages this is the fallback of [`Self::air_near`], and when its result came
+    /// back through memory the two paths' air was merged there, so that every field was
+    /// computed on the hot path too (the viscosity's square root and division among
+    /// them) though the stages read only some.
+    #[inline(always)]
     fn air_at(&self, pos: &GeodeticTrig, _t_s: f64) -> AirSample {
         AirSample {
-            air: self.atmosphere.at_geometric(pos.alt_m),
+            air: self.atmosphere.at_geometric_inline(pos.alt_m),
             wind_ned_mps: self.wind.wind_ned_mps(pos.alt_m),
         }
     }

@@ -268,6 +268,22 @@ impl Quat {
     }
 }
 
+/// True when every one of `xs` is finite, in one pass without a branch per value: a
+/// value is infinite or NaN exactly when its exponent bits are all ones, and adding one
+/// unit of the exponent's lowest bit to those bits carries into bit 63 exactly then. The
+/// results are or-ed, so the compiler may combine them in any order (and in vector
+/// registers), unlike a chain of `&&`. For the step's check, which passes on every step;
+/// the part that failed is named by a slower search only when it does not.
+#[inline(always)]
+pub fn all_finite<const N: usize>(xs: [f64; N]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    const EXPONENT_LSB: u64 = 0x0010_0000_0000_0000;
+    xs.iter().fold(0u64, |acc, x| {
+        acc | ((x.to_bits() & EXPONENT) + EXPONENT_LSB)
+    }) >> 63
+        == 0
+}
+
 /// The DCM `c_a_to_b` of Z-Y-X Euler angles, `R1(phi) R2(theta) R3(psi)`.
 pub fn euler_to_dcm(e: Euler) -> Matrix3<f64> {
     let (sf, cf) = e.phi_rad.sin_cos();
@@ -465,6 +481,33 @@ mod tests {
     /// Near unit norm (where an integration step leaves an attitude quaternion) the
     /// series renormalisation is the exact one to within an ulp; farther away it is the
     /// exact one.
+    /// `all_finite` is `is_finite` over the values, at the edges of the exponent too.
+    #[test]
+    fn all_finite_is_every_value_finite() {
+        let edges = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 4.0,
+            -f64::MAX,
+            f64::MAX,
+            1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff0_0000_0000_0001),
+        ];
+        for &a in &edges {
+            for &b in &edges {
+                let xs = [1.5, a, -2.0, b, 3.0];
+                assert_eq!(all_finite(xs), xs.iter().all(|x| x.is_finite()), "{a} {b}");
+            }
+            assert_eq!(all_finite([a]), a.is_finite(), "{a}");
+        }
+        assert!(all_finite::<0>([]));
+    }
+
     #[test]
     fn renormalized_is_normalized() {
         let q = Quat::from_euler(Euler {

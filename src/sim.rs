@@ -434,7 +434,7 @@ pub fn air_kinematics<E: Environment>(
     anchor: Option<&Anchor>,
     angles: bool,
 ) -> AirKinematics {
-    air_kinematics_impl(cfg, env, gust, t_s, body, anchor, angles, true)
+    air_kinematics_impl(cfg, env, gust, t_s, body, anchor, angles, true, true)
 }
 
 /// The geodetic position of a stage: from the anchor when it serves, exactly otherwise.
@@ -451,7 +451,8 @@ fn stage_position(cfg: &SimConfig, body: &RigidBodyState, anchor: Option<&Anchor
 /// [`air_kinematics`]; `positions`: whether `pos` and `c_ecef_to_ned` are wanted. When
 /// not, and the environment is height-only ([`Environment::HEIGHT_ONLY`]), only
 /// `pos.alt_m` is the stage's: its latitude and longitude (and `c_ecef_to_ned`) are the
-/// anchor's.
+/// anchor's. `flow_trig`: whether the flow angles' sines and cosines are wanted (when
+/// not, `flow` has the airspeed only: see [`kin::flow_airspeed_only`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn air_kinematics_impl<E: Environment>(
@@ -463,6 +464,7 @@ fn air_kinematics_impl<E: Environment>(
     anchor: Option<&Anchor>,
     angles: bool,
     positions: bool,
+    flow_trig: bool,
 ) -> AirKinematics {
     // 1. Attitude.
     let c_ecef_to_body = body.q_ecef_to_body.to_dcm();
@@ -503,7 +505,11 @@ fn air_kinematics_impl<E: Environment>(
             c_ecef_to_body * (c_ecef_to_ned.transpose() * wind) + gust.v_gust_body_mps;
         kin::body_aero_velocity(&v_body_mps, &wind_body_mps)
     };
-    let flow = kin::flow_trig(&v_air_body_mps);
+    let flow = if flow_trig {
+        kin::flow_trig(&v_air_body_mps)
+    } else {
+        kin::flow_airspeed_only(&v_air_body_mps)
+    };
     let tas_mps = flow.tas_mps;
     let (alpha_rad, beta_rad) = if angles {
         (kin::alpha(&v_air_body_mps), kin::beta(&v_air_body_mps))
@@ -569,7 +575,19 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         w_ie_body,
         omega_be_body_radps,
         omega_air_body_radps,
-    } = air_kinematics_impl(cfg, env, &inputs.gust, t_s, body, anchor, angles, FULL);
+    } = air_kinematics_impl(
+        cfg,
+        env,
+        &inputs.gust,
+        t_s,
+        body,
+        anchor,
+        angles,
+        FULL,
+        FULL || (aero_on && model.aero_forces_needed),
+    );
+    // The stages of a vehicle that does not read it are spared the speed of sound.
+    let mach = if FULL || model.mach_needed { mach } else { 0.0 };
 
     // 5. Aerodynamics (about the moment reference point).
     let r = &model.reference;
@@ -586,7 +604,7 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         vars.set(AeroVar::Tas, tas_mps);
         vars.set(AeroVar::Qbar, qbar_pa);
         vars.set(AeroVar::AltMsl, pos.alt_m);
-        if r.span_m > 0.0 {
+        if r.span_m > 0.0 && (FULL || model.height_over_span_needed) {
             vars.set(
                 AeroVar::HeightAglOverSpan,
                 (pos.alt_m - cfg.terrain_elevation_m) / r.span_m,
@@ -624,7 +642,10 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         let qs = qbar_pa * r.area_m2;
         let c = &coefficients;
         let wind_axes = flow.wind_axes();
+        // A model of moments only has no force to turn into body axes (its force
+        // coefficients are zero): the stages skip the flow angles' trigonometry.
         match model.aero.force_axes() {
+            _ if !(FULL || model.aero_forces_needed) => {}
             ForceAxes::Wind => {
                 drag_n = kin::drag(qbar_pa, r.area_m2, c.force[0]);
                 side_force_n = kin::side_force(qbar_pa, r.area_m2, c.force[1]);
@@ -1221,25 +1242,31 @@ impl<E: Environment> Simulation<E> {
         let anchor = self.anchor.as_ref();
         let scratch = &mut self.scratch;
         let parts = (model, cfg, env, &inputs, anchor);
-        let (next, flow_rates_radps, start) = if model.propulsion.state_count() == 0 {
+        // The check after the step: branch-free while it passes (on every step), the
+        // failing part found by the slower search only when it does not. A vehicle
+        // without engine states integrates the rigid body alone, so only that is checked.
+        let (next, flow_rates_radps, start, finite) = if model.propulsion.state_count() == 0 {
             let x = BodyOnly {
                 body: self.state.body,
                 aux: &self.state.aux,
             };
             let (next, k1, start) = integrate(parts, t0, &x, scratch);
+            let finite = next.body.is_finite();
             let next = VehicleState {
                 body: next.body,
                 aux: self.state.aux,
             };
-            (next, k1.flow_rates_radps, start)
+            (next, k1.flow_rates_radps, start, finite)
         } else {
             let (next, k1, start) = integrate(parts, t0, &self.state, scratch);
-            (next, k1.flow_rates_radps, start)
+            let finite = next.body.is_finite() && crate::math::all_finite(next.aux);
+            (next, k1.flow_rates_radps, start, finite)
         };
         if let Some((alt_m, tas)) = start {
             self.last_tas_alt = (tas, alt_m - cfg.terrain_elevation_m);
         }
-        if let Some(what) = next.non_finite_part() {
+        if !finite {
+            let what = next.non_finite_part().unwrap_or("state");
             return Err(self.diagnose_step(t0, what));
         }
         self.state = next;
@@ -1363,6 +1390,25 @@ mod tests {
         let err = sim.step().unwrap_err();
         assert_eq!((err.stage, err.rk_stage), ("propulsion", 0));
         assert_eq!(sim.steps(), 1);
+
+        // A vehicle without engine states (the brick) integrates and checks the rigid
+        // body alone: an infinite rate is caught there too.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
+        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let x = VehicleState::from_body(sim.state.body);
+        let mut brick = Simulation::new(
+            model,
+            SimConfig::default(),
+            StandardEnvironment::default(),
+            x,
+        );
+        brick.step().unwrap();
+        brick.state.body.omega_body_radps.z = f64::INFINITY;
+        let before = brick.state;
+        let err = brick.step().unwrap_err();
+        assert_eq!(err.rk_stage, 0, "{err}");
+        assert_eq!(brick.steps(), 1);
+        assert_eq!(brick.state.body.pos_ecef_m, before.body.pos_ecef_m);
     }
 
     /// An environment whose wind depends on latitude (not height-only), for the stages'
@@ -1437,6 +1483,9 @@ mod tests {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
             let model = crate::aircraft::load(&path, &Default::default()).unwrap();
             assert_eq!(model.propulsion.state_count(), 0);
+            // Its damping moments read none of these, so its stages leave them out.
+            assert!(!model.aero_forces_needed && !model.mach_needed);
+            assert!(!model.height_over_span_needed && !model.flow_angles_needed);
             let ic = InitialCondition {
                 position: Geodetic::from_deg(36.0, -75.7, 9144.0),
                 v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
@@ -1460,6 +1509,7 @@ mod tests {
             compare(&format!("brick, {name}, jet stream"), sim, 1e-11);
             let mut p68b = trimmed_p68b(env.clone());
             assert!(p68b.model.propulsion.state_count() > 0);
+            assert!(p68b.model.aero_forces_needed && p68b.model.flow_angles_needed);
             compare(&format!("P68B, {name}"), p68b.clone(), 1e-11);
             let mut jet =
                 Simulation::new(p68b.model.clone(), p68b.config, JetStream(env), p68b.state);

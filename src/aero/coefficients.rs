@@ -558,6 +558,16 @@ impl TableAero {
         }
     }
 
+    /// True when some term is a force coefficient's (a model of moments only has none).
+    pub fn has_force_terms(&self) -> bool {
+        self.terms.iter().any(|t| {
+            matches!(
+                t.coefficient,
+                Coefficient::Force0 | Coefficient::Force1 | Coefficient::Force2
+            )
+        })
+    }
+
     /// True when some term depends on `v` (as a table input or a factor).
     pub fn uses(&self, v: AeroVar) -> bool {
         self.terms.iter().any(|t| {

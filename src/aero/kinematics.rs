@@ -178,6 +178,20 @@ impl FlowTrig {
     }
 }
 
+/// The airspeed of [`flow_trig`] (the same number) without the flow angles' sines and
+/// cosines (left at zero angles), for a step whose vehicle turns no force through them.
+#[inline]
+pub fn flow_airspeed_only(v_air_body_mps: &Vector3<f64>) -> FlowTrig {
+    let (u, v, w) = (v_air_body_mps.x, v_air_body_mps.y, v_air_body_mps.z);
+    FlowTrig {
+        tas_mps: ((u * u + w * w) + v * v).sqrt(),
+        sin_alpha: 0.0,
+        cos_alpha: 1.0,
+        sin_beta: 0.0,
+        cos_beta: 1.0,
+    }
+}
+
 /// Airspeed and flow-angle sines and cosines from the air-relative velocity
 /// (`cos α = u / √(u²+w²)`, `sin β = v / V`, ...). At rest: zero angles.
 #[inline]

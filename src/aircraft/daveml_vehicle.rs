@@ -543,6 +543,9 @@ pub fn parse_daveml_vehicle(
         controls,
         flow_angles_needed: true,
         flow_rates_needed: false,
+        mach_needed: true,
+        aero_forces_needed: true,
+        height_over_span_needed: true,
         trim_condition,
         dis_entity_type,
     })

@@ -321,6 +321,7 @@ pub fn parse_vehicle(src: &SourceFile) -> Result<VehicleModel, InputError> {
         None => None,
         Some(g) => Some(crate::gear::file::parse_gear(src, g.get_ref(), g.span())?),
     };
+    let mach_needed = aero.reads(AeroVar::Mach) || matches!(propulsion, Propulsion::DaveMl(_));
     Ok(VehicleModel {
         name: f.vehicle.name.clone(),
         description,
@@ -331,6 +332,9 @@ pub fn parse_vehicle(src: &SourceFile) -> Result<VehicleModel, InputError> {
         gear,
         flow_angles_needed: aero.needs_flow_angles(),
         flow_rates_needed: aero.needs_flow_rates(),
+        mach_needed,
+        aero_forces_needed: aero.has_forces(),
+        height_over_span_needed: aero.reads(AeroVar::HeightAglOverSpan),
         trim_condition: parse_trim_condition(src, &f.vehicle.trim_condition)?,
         dis_entity_type: parse_entity_type(src, &f.vehicle.dis_entity_type)?,
         controls,
@@ -623,6 +627,25 @@ times = ["q_hat"]
         let mut vars = crate::aero::AeroVars::default();
         vars.set(AeroVar::Alpha, 5f64.to_radians());
         assert!((a.evaluate(&vars).force[2] - 0.55).abs() < 1e-12);
+    }
+
+    /// What a vehicle's aerodynamics read is found at load, for the step to leave out
+    /// the rest.
+    #[test]
+    fn what_the_aerodynamics_read_is_known_at_load() {
+        let v = load(GOOD).unwrap();
+        assert!(v.aero_forces_needed && v.flow_angles_needed);
+        assert!(!v.mach_needed && !v.height_over_span_needed && !v.flow_rates_needed);
+        let moments_only = GOOD.replace(
+            "coefficient = \"CL\"\ntable = \"CL_alpha\"",
+            "coefficient = \"Cm\"\ntable = \"CL_alpha\"",
+        );
+        let v = load(&moments_only).unwrap();
+        assert!(!v.aero_forces_needed && v.flow_angles_needed);
+        let with_mach = GOOD.replace("times = [\"q_hat\"]", "times = [\"q_hat\", \"mach\"]");
+        assert!(load(&with_mach).unwrap().mach_needed);
+        let with_height = GOOD.replace("times = [\"q_hat\"]", "times = [\"h_agl_over_span\"]");
+        assert!(load(&with_height).unwrap().height_over_span_needed);
     }
 
     fn err(text: &str) -> String {

@@ -126,6 +126,14 @@ impl Us1976 {
         self.state(alt_m.clamp(MIN_ALT_M, MAX_ALT_M), tm, p_std)
     }
 
+    /// [`Self::at_geometric`] inlined around an out-of-line standard day, so that the
+    /// caller's compiler sees the fields it does not read (and leaves them out).
+    #[inline(always)]
+    pub fn at_geometric_inline(&self, alt_m: f64) -> AirState {
+        let (tm, p_std) = self.standard_day_cold(alt_m);
+        self.state(alt_m.clamp(MIN_ALT_M, MAX_ALT_M), tm, p_std)
+    }
+
     /// The standard day's molecular-scale temperature (K) and pressure (Pa) at a
     /// geometric altitude (clamped to the modelled range).
     #[inline]
