@@ -541,6 +541,47 @@ fn air_kinematics_impl<E: Environment>(
     }
 }
 
+/// The aerodynamic loads of coefficients `c`: the coefficients, the body force (N), the
+/// moment about the moment reference point (N·m) and drag, side force and lift (N; in
+/// the stages only for wind-axes coefficients).
+#[inline(always)]
+fn aero_loads<const FULL: bool>(
+    model: &VehicleModel,
+    c: AeroCoefficients,
+    qbar_pa: f64,
+    flow: &kin::FlowTrig,
+) -> (AeroCoefficients, Vector3<f64>, Vector3<f64>, [f64; 3]) {
+    let r = &model.reference;
+    let qs = qbar_pa * r.area_m2;
+    let wind_axes = flow.wind_axes();
+    let mut f_aero_body_n = Vector3::zeros();
+    let mut wind_forces_n = [0.0; 3];
+    // A model of moments only has no force to turn into body axes (its force
+    // coefficients are zero): the stages skip the flow angles' trigonometry.
+    match model.aero.force_axes() {
+        _ if !(FULL || model.aero_forces_needed) => {}
+        ForceAxes::Wind => {
+            let drag_n = kin::drag(qbar_pa, r.area_m2, c.force[0]);
+            let side_force_n = kin::side_force(qbar_pa, r.area_m2, c.force[1]);
+            let lift_n = kin::lift(qbar_pa, r.area_m2, c.force[2]);
+            f_aero_body_n = kin::wind_to_body_force(&wind_axes, drag_n, side_force_n, lift_n);
+            wind_forces_n = [drag_n, side_force_n, lift_n];
+        }
+        ForceAxes::Body => {
+            f_aero_body_n = Vector3::new(c.force[0], c.force[1], c.force[2]) * qs;
+            if FULL {
+                wind_forces_n = kin::body_to_wind_force(&wind_axes, &f_aero_body_n);
+            }
+        }
+    }
+    let m_aero_mrc_nm = Vector3::new(
+        qs * r.span_m * c.moment[0],
+        qs * r.chord_m * c.moment[1],
+        qs * r.span_m * c.moment[2],
+    );
+    (c, f_aero_body_n, m_aero_mrc_nm, wind_forces_n)
+}
+
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn evaluate_impl<E: Environment, const FULL: bool>(
@@ -628,43 +669,28 @@ fn evaluate_impl<E: Environment, const FULL: bool>(
         vars.set(AeroVar::Flap, controls.flap_rad);
         vars.set(AeroVar::PitchTrim, controls.pitch_trim_rad);
         vars.set(AeroVar::Gear, controls.gear);
-        coefficients = match &model.aero {
-            AeroModel::Table(t) => t.evaluate_hinted(&vars, &mut scratch.aero_hints),
-            AeroModel::DaveMl(d) => match scratch.aero.as_mut() {
+        // The loads are formed in each model's arm, from coefficients still in
+        // registers. Merged after the arms, the coefficients went through memory (one
+        // struct for both models): the table model's six were stored one by one and
+        // read back two at a time, a store-forwarding stall with 15% of the brick's
+        // step's samples on the one instruction after it (290 -> 262 ns, A/B).
+        let loads = |c: AeroCoefficients| aero_loads::<FULL>(model, c, qbar_pa, &flow);
+        (
+            coefficients,
+            f_aero_body_n,
+            m_aero_mrc_nm,
+            [drag_n, side_force_n, lift_n],
+        ) = match &model.aero {
+            AeroModel::Table(t) => loads(t.evaluate_hinted(&vars, &mut scratch.aero_hints)),
+            AeroModel::DaveMl(d) => loads(match scratch.aero.as_mut() {
                 Some(st) => d.evaluate(st, &vars),
                 None => {
                     let mut st = d.model.new_state();
                     d.evaluate(&mut st, &vars)
                 }
-            },
-            AeroModel::None => AeroCoefficients::default(),
+            }),
+            AeroModel::None => loads(AeroCoefficients::default()),
         };
-        let qs = qbar_pa * r.area_m2;
-        let c = &coefficients;
-        let wind_axes = flow.wind_axes();
-        // A model of moments only has no force to turn into body axes (its force
-        // coefficients are zero): the stages skip the flow angles' trigonometry.
-        match model.aero.force_axes() {
-            _ if !(FULL || model.aero_forces_needed) => {}
-            ForceAxes::Wind => {
-                drag_n = kin::drag(qbar_pa, r.area_m2, c.force[0]);
-                side_force_n = kin::side_force(qbar_pa, r.area_m2, c.force[1]);
-                lift_n = kin::lift(qbar_pa, r.area_m2, c.force[2]);
-                f_aero_body_n = kin::wind_to_body_force(&wind_axes, drag_n, side_force_n, lift_n);
-            }
-            ForceAxes::Body => {
-                f_aero_body_n = Vector3::new(c.force[0], c.force[1], c.force[2]) * qs;
-                if FULL {
-                    [drag_n, side_force_n, lift_n] =
-                        kin::body_to_wind_force(&wind_axes, &f_aero_body_n);
-                }
-            }
-        }
-        m_aero_mrc_nm = Vector3::new(
-            qs * r.span_m * c.moment[0],
-            qs * r.chord_m * c.moment[1],
-            qs * r.span_m * c.moment[2],
-        );
     }
 
     // 6. Propulsion.
