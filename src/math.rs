@@ -478,9 +478,6 @@ mod tests {
         assert!((e.psi_rad - 1.0).abs() < 1e-12, "{e:?}");
     }
 
-    /// Near unit norm (where an integration step leaves an attitude quaternion) the
-    /// series renormalisation is the exact one to within an ulp; farther away it is the
-    /// exact one.
     /// `all_finite` is `is_finite` over the values, at the edges of the exponent too.
     #[test]
     fn all_finite_is_every_value_finite() {
@@ -508,6 +505,9 @@ mod tests {
         assert!(all_finite::<0>([]));
     }
 
+    /// Near unit norm (where an integration step leaves an attitude quaternion) the
+    /// series renormalisation is the exact one to within an ulp; farther away it is the
+    /// exact one.
     #[test]
     fn renormalized_is_normalized() {
         let q = Quat::from_euler(Euler {
