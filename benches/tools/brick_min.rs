@@ -1,10 +1,11 @@
-//! The NESC case-3 brick's step timed as the fastest of many short batches, for A/B
-//! comparisons of builds on a shared, noisy host: a neighbour's load lengthens some
-//! batches but never shortens one, so the minimum moves far less between runs than a
-//! median does. It prints the minimum and the median of BATCHES (default 2000) batches
-//! of 200 steps each, in ns a step. Criterion (`cargo bench --bench core`) stays the
-//! measurement quoted; this is for telling two builds apart. `NO_AERO=1` flies the
-//! brick with its aerodynamics off (what the aerodynamics' part of the step costs).
+//! The NESC case-3 brick's step timed over many short batches, for A/B comparisons of
+//! builds on a shared, noisy host. It prints the minimum and the median of BATCHES
+//! (default 20 000) batches of 200 steps each, in ns a step. A neighbour's load lengthens
+//! some batches but never shortens one; here the median moved by 1-3% between runs of
+//! one build, where criterion's A/B rounds moved by 5-10% (session of 2026-12-13).
+//! Criterion (`cargo bench --bench core`) stays the measurement quoted; this is for
+//! telling two builds apart. `NO_AERO=1` flies the brick with its aerodynamics off (what
+//! the aerodynamics' part of the step costs).
 //!
 //! ```text
 //! cargo build --release --example brick_min && ./target/release/examples/brick_min
@@ -27,7 +28,7 @@ fn main() {
     let batches: usize = std::env::var("BATCHES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(2000);
+        .unwrap_or(20_000);
     const STEPS: u32 = 200;
     let mut sim = Simulation::new(model.clone(), config, StandardEnvironment::default(), state);
     let mut ns = Vec::with_capacity(batches);
