@@ -1355,6 +1355,36 @@ mod tests {
         sim
     }
 
+    /// The NESC brick (no engine states), tumbling at 9 km in `env`.
+    fn tumbling_brick<E: Environment>(env: E) -> Simulation<E> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
+        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
+        let ic = InitialCondition {
+            position: Geodetic::from_deg(36.0, -75.7, 9144.0),
+            v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
+            euler: Euler::default(),
+            omega_body_radps: Vector3::new(0.5, -0.3, 0.2),
+            omega_is_inertial: false,
+        };
+        let state = VehicleState::from_body(ic.to_state(&EarthModel::wgs84()));
+        Simulation::new(model, SimConfig::default(), env, state)
+    }
+
+    /// Raises the terrain under `sim` until its wheels carry weight, then 5 cm more.
+    fn touch_down<E: Environment>(sim: &mut Simulation<E>) {
+        let alt_m = sim.evaluate().pos.alt_m;
+        let mut h_m = 3.0;
+        while {
+            sim.config.terrain_elevation_m = alt_m - h_m;
+            !sim.evaluate().on_ground()
+        } {
+            h_m -= 0.01;
+            assert!(h_m > 0.0, "the wheels never touch");
+        }
+        sim.config.terrain_elevation_m += 0.05;
+        println!("wheels touch with the CG {h_m:.2} m above the terrain");
+    }
+
     /// `non_finite_part` names the part with a NaN or an infinity, and passes huge
     /// finite values.
     #[test]
@@ -1419,22 +1449,15 @@ mod tests {
 
         // A vehicle without engine states (the brick) integrates and checks the rigid
         // body alone: an infinite rate is caught there too.
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
-        let model = crate::aircraft::load(&path, &Default::default()).unwrap();
-        let x = VehicleState::from_body(sim.state.body);
-        let mut brick = Simulation::new(
-            model,
-            SimConfig::default(),
-            StandardEnvironment::default(),
-            x,
-        );
+        let mut brick = tumbling_brick(StandardEnvironment::default());
+        assert_eq!(brick.model.propulsion.state_count(), 0);
         brick.step().unwrap();
         brick.state.body.omega_body_radps.z = f64::INFINITY;
         let before = brick.state;
         let err = brick.step().unwrap_err();
         assert_eq!(err.rk_stage, 0, "{err}");
         assert_eq!(brick.steps(), 1);
-        assert_eq!(brick.state.body.pos_ecef_m, before.body.pos_ecef_m);
+        assert_eq!(brick.state, before, "the state is left as it was");
     }
 
     /// An environment whose wind depends on latitude (not height-only), for the stages'
@@ -1505,33 +1528,19 @@ mod tests {
             );
             assert!(daux < 1e-6, "{name}: engine states {daux}");
         }
-        let brick = || {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
-            let model = crate::aircraft::load(&path, &Default::default()).unwrap();
-            assert_eq!(model.propulsion.state_count(), 0);
-            // Its damping moments read none of these, so its stages leave them out.
-            assert!(!model.aero_forces_needed && !model.mach_needed);
-            assert!(!model.height_over_span_needed && !model.flow_angles_needed);
-            let ic = InitialCondition {
-                position: Geodetic::from_deg(36.0, -75.7, 9144.0),
-                v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
-                euler: Euler::default(),
-                omega_body_radps: Vector3::new(0.5, -0.3, 0.2),
-                omega_is_inertial: false,
-            };
-            let earth = EarthModel::wgs84();
-            (model, VehicleState::from_body(ic.to_state(&earth)))
-        };
         let windy = StandardEnvironment {
             wind: WindField::from_direction(240.0, 15.0),
             ..Default::default()
         };
         for (name, env) in [("calm", StandardEnvironment::default()), ("wind", windy)] {
-            let (model, x) = brick();
-            let sim = Simulation::new(model, SimConfig::default(), env.clone(), x);
+            let sim = tumbling_brick(env.clone());
+            let model = &sim.model;
+            assert_eq!(model.propulsion.state_count(), 0);
+            // Its damping moments read none of these, so its stages leave them out.
+            assert!(!model.aero_forces_needed && !model.mach_needed);
+            assert!(!model.height_over_span_needed && !model.flow_angles_needed);
             compare(&format!("brick, {name}"), sim, 1e-11);
-            let (model, x) = brick();
-            let sim = Simulation::new(model, SimConfig::default(), JetStream(env.clone()), x);
+            let sim = tumbling_brick(JetStream(env.clone()));
             compare(&format!("brick, {name}, jet stream"), sim, 1e-11);
             let mut p68b = trimmed_p68b(env.clone());
             assert!(p68b.model.propulsion.state_count() > 0);
@@ -1541,25 +1550,14 @@ mod tests {
                 Simulation::new(p68b.model.clone(), p68b.config, JetStream(env), p68b.state);
             jet.controls = p68b.controls;
             compare(&format!("P68B, {name}, jet stream"), jet, 1e-11);
-            // On the ground: the gear's stage reads the stage's own position. The terrain
-            // is raised until the wheels carry weight, then 5 cm more.
-            let alt_m = p68b.evaluate().pos.alt_m;
-            let mut h_m = 3.0;
-            while {
-                p68b.config.terrain_elevation_m = alt_m - h_m;
-                !p68b.evaluate().on_ground()
-            } {
-                h_m -= 0.01;
-                assert!(h_m > 0.0, "the wheels never touch");
-            }
-            p68b.config.terrain_elevation_m += 0.05;
-            println!("P68B wheels touch with the CG {h_m:.2} m above the terrain");
+            // On the ground: the gear's stage reads the stage's own position.
+            touch_down(&mut p68b);
             compare(&format!("P68B, {name}, touching down"), p68b, 1e-9);
         }
     }
 
     /// The AVX2-encoded step computes the portable step's numbers bit for bit (the P68B
-    /// with engines, gear near the ground and turbulence; the brick without engine
+    /// with engines, turbulence and its wheels on the ground; the brick without engine
     /// states).
     #[cfg(target_arch = "x86_64")]
     #[test]
@@ -1575,22 +1573,10 @@ mod tests {
         };
         let mut p68b = trimmed_p68b(windy);
         p68b.set_turbulence(Some(Severity::Moderate), 7);
-        p68b.config.terrain_elevation_m = p68b.evaluate().pos.alt_m - 1.5;
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tables/brick.toml");
-        let brick_model = crate::aircraft::load(&path, &Default::default()).unwrap();
-        let ic = InitialCondition {
-            position: Geodetic::from_deg(36.0, -75.7, 9144.0),
-            v_ned_mps: Vector3::new(120.0, 10.0, -5.0),
-            euler: Euler::default(),
-            omega_body_radps: Vector3::new(0.5, -0.3, 0.2),
-            omega_is_inertial: false,
-        };
-        let brick = Simulation::new(
-            brick_model,
-            SimConfig::default(),
-            StandardEnvironment::default(),
-            VehicleState::from_body(ic.to_state(&EarthModel::wgs84())),
-        );
+        // 1.5 m below the CG the wheels do not touch yet: raised until they do.
+        touch_down(&mut p68b);
+        assert!(p68b.evaluate().on_ground());
+        let brick = tumbling_brick(StandardEnvironment::default());
         for (name, mut a) in [("P68B", p68b), ("brick", brick)] {
             let mut b = a.clone();
             for _ in 0..240 {

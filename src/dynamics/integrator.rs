@@ -51,7 +51,7 @@ impl Integrator {
     /// diagnosis of a non-finite state names the first that produced one). Returns the
     /// new state and the stage-0 derivative (the derivative at `x`).
     ///
-    /// The stages are one loop with one call of `f`. The derivative cannot fail: each is
+    /// The stages after the first are one loop. The derivative cannot fail: each is
     /// written where the integrator keeps it (a fallible closure, returning a `Result`
     /// moved out by `?`, cost a quarter of the NESC brick's step once its derivative
     /// outgrew what the compiler moves inline: a vehicle's derivative is over 200 bytes,
@@ -68,26 +68,16 @@ impl Integrator {
             Integrator::Rk4 => (4, [0.0, 0.5, 0.5, 1.0], [1.0, 2.0, 2.0, 1.0], 6.0),
             Integrator::Euler => (1, [0.0; 4], [1.0; 4], 1.0),
         };
-        let mut first: Option<S::Derivative> = None;
-        let mut sum: Option<S::Derivative> = None;
-        let mut stage_x: Option<S> = None;
-        for i in 0..stages {
-            let k = f(i, t_s + c[i] * h_s, stage_x.as_ref().unwrap_or(x));
-            if i + 1 < stages {
-                stage_x = Some(x.add_scaled(&k, c[i + 1] * h_s));
-            }
-            match sum.as_mut() {
-                Some(acc) => S::accumulate(acc, &k, w[i]),
-                // w[0] = 1: the sum starts as k1 itself.
-                None => {
-                    sum = Some(k.clone());
-                    first = Some(k);
-                }
-            }
+        // w[0] = 1: the sum starts as k1 itself.
+        let k1 = f(0, t_s, x);
+        let mut sum = k1.clone();
+        let mut last: Option<S::Derivative> = None;
+        for i in 1..stages {
+            let x_i = x.add_scaled(last.as_ref().unwrap_or(&k1), c[i] * h_s);
+            let k = f(i, t_s + c[i] * h_s, &x_i);
+            S::accumulate(&mut sum, &k, w[i]);
+            last = Some(k);
         }
-        let (Some(sum), Some(k1)) = (sum, first) else {
-            unreachable!("every integrator has at least one stage")
-        };
         let mut y = x.add_scaled(&sum, h_s / div);
         y.renormalize();
         (y, k1)

@@ -298,8 +298,7 @@ impl Us1976 {
             && self.sea_level_pressure_pa == a.sea_level_pressure_pa
             && (MIN_ALT_M..=80_000.0).contains(&alt_m))
         {
-            let (tm_std, p_std) = self.standard_day_cold(alt_m);
-            return self.state(alt_m.clamp(MIN_ALT_M, MAX_ALT_M), tm_std, p_std);
+            return self.at_geometric_inline(alt_m);
         }
         let eps = dz * a.inv_r_m;
         let u = a.du_dz * dz * (1.0 - eps * (1.0 - eps * (1.0 - eps)));

@@ -47,19 +47,20 @@ impl WindField {
 
     /// The air-mass velocity at a geometric altitude, NED axes, m/s. Calm and steady
     /// winds are inlined where the step reads them; a wind varying with height is
-    /// interpolated out of line.
+    /// interpolated out of line ([`Self::wind_ned_mps_out_of_line`]).
     #[inline(always)]
     pub fn wind_ned_mps(&self, alt_m: f64) -> Vector3<f64> {
         match self {
             WindField::Calm => Vector3::zeros(),
             WindField::Steady { wind_ned_mps } => *wind_ned_mps,
-            _ => self.varying_wind_ned_mps(alt_m),
+            _ => self.wind_ned_mps_out_of_line(alt_m),
         }
     }
 
-    /// [`Self::wind_ned_mps`] of the winds that vary with height.
+    /// [`Self::wind_ned_mps`], all of it, out of line (called for the winds that vary
+    /// with height).
     #[inline(never)]
-    fn varying_wind_ned_mps(&self, alt_m: f64) -> Vector3<f64> {
+    fn wind_ned_mps_out_of_line(&self, alt_m: f64) -> Vector3<f64> {
         match self {
             WindField::Calm => Vector3::zeros(),
             WindField::Steady { wind_ned_mps } => *wind_ned_mps,
