@@ -341,37 +341,6 @@ pub fn evaluate<E: Environment>(
     )
 }
 
-/// The state derivative only (what the integrator's stages need), with the height (m)
-/// and true airspeed (m/s) of the state. `anchor`: exact conversions at a nearby point,
-/// which make the position and atmosphere stages cheaper without losing accuracy
-/// ([`Anchor`]).
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn derivative<E: Environment>(
-    model: &VehicleModel,
-    cfg: &SimConfig,
-    env: &E,
-    inputs: &StepInputs,
-    t_s: f64,
-    state: &VehicleState,
-    anchor: Option<&Anchor>,
-    scratch: &mut Scratch,
-) -> (VehicleDerivative, f64, f64) {
-    let e = evaluate_impl::<E, false>(
-        model,
-        cfg,
-        env,
-        inputs,
-        t_s,
-        &state.body,
-        &state.aux,
-        true,
-        anchor,
-        scratch,
-    );
-    (e.derivative, e.pos.alt_m, e.tas_mps)
-}
-
 /// What stages 1 to 4 of an evaluation give: attitude, position, the air, and the
 /// kinematics relative to the earth and to the air mass. All an autopilot's or a
 /// display's measurements need, without the forces ([`Simulation::kinematics`]).
@@ -422,7 +391,8 @@ impl AirKinematics {
 }
 
 /// Stages 1 to 4 of an evaluation (module docs) for a body state in a gust. `anchor`:
-/// as in [`derivative`]; `angles`: whether alpha and beta themselves are computed (two
+/// exact conversions at a nearby point, which make the position and atmosphere stages
+/// cheaper without losing accuracy ([`Anchor`]); `angles`: whether alpha and beta themselves are computed (two
 /// `atan2`; their sines and cosines always are).
 #[inline(always)]
 pub fn air_kinematics<E: Environment>(
