@@ -113,14 +113,7 @@ impl AeroModel {
 
     /// Whether the model has α̇ or β̇ terms, so the step must compute the flow-angle rates.
     pub fn needs_flow_rates(&self) -> bool {
-        match self {
-            AeroModel::Table(t) => t.uses(AeroVar::AlphaDotHat) || t.uses(AeroVar::BetaDotHat),
-            AeroModel::None => false,
-            AeroModel::DaveMl(d) => d
-                .inputs
-                .iter()
-                .any(|i| matches!(i.var, AeroVar::AlphaDotHat | AeroVar::BetaDotHat)),
-        }
+        self.reads(AeroVar::AlphaDotHat) || self.reads(AeroVar::BetaDotHat)
     }
 
     /// Whether the model reads the variable `v`.
@@ -144,16 +137,7 @@ impl AeroModel {
 
     /// Whether the model reads the flow angles (alpha, beta), so the step must compute them.
     pub fn needs_flow_angles(&self) -> bool {
-        match self {
-            AeroModel::None => false,
-            AeroModel::Table(t) => {
-                t.uses(AeroVar::Alpha) || t.uses(AeroVar::Beta) || t.uses(AeroVar::AbsBeta)
-            }
-            AeroModel::DaveMl(d) => d
-                .inputs
-                .iter()
-                .any(|i| matches!(i.var, AeroVar::Alpha | AeroVar::Beta | AeroVar::AbsBeta)),
-        }
+        self.reads(AeroVar::Alpha) || self.reads(AeroVar::Beta) || self.reads(AeroVar::AbsBeta)
     }
 }
 

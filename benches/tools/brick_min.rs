@@ -7,8 +7,16 @@
 //! telling two builds apart. `NO_AERO=1` flies the brick with its aerodynamics off (what
 //! the aerodynamics' part of the step costs).
 //!
+//! It is also the fixed workload for profilers and instruction counters (each batch adds
+//! one clock read and one push to its 200 steps); build it with debug information for
+//! them (the release profile has none):
+//!
 //! ```text
 //! cargo build --release --example brick_min && ./target/release/examples/brick_min
+//! CARGO_PROFILE_RELEASE_DEBUG=1 CARGO_PROFILE_RELEASE_STRIP=none \
+//!     cargo build --release --example brick_min
+//! BATCHES=30000 perf record ./target/release/examples/brick_min
+//! BATCHES=100 valgrind --tool=callgrind ./target/release/examples/brick_min
 //! ```
 use aerofed::environment::StandardEnvironment;
 use aerofed::sim::{SimConfig, Simulation};
