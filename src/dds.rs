@@ -45,6 +45,7 @@
 
 mod endpoint;
 mod error;
+pub mod network;
 mod node;
 mod qos;
 

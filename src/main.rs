@@ -15,6 +15,10 @@ struct Cli {
     /// Log filter (as RUST_LOG): error, warn, info, debug, trace.
     #[arg(long, global = true, default_value = "warn")]
     log: String,
+    /// The network DDS uses: an interface address or name (repeatable; default: every
+    /// interface). For a host with several networks, or a test network namespace.
+    #[arg(long = "dds-network", global = true, value_name = "ADDR|IFACE")]
+    dds_network: Vec<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -483,6 +487,17 @@ struct NescArgs {
     all: bool,
 }
 
+/// Fixes the DDS networks of this process from `--dds-network` values or a launch
+/// config's `federation.dds_networks` (`what` names the source in errors).
+fn configure_dds_networks(specs: &[String], what: &str) -> Result<()> {
+    use aerofed::dds::network;
+    let mut only_networks = Vec::new();
+    for spec in specs {
+        only_networks.extend(network::resolve(spec).with_context(|| what.to_string())?);
+    }
+    network::configure(network::NetworkOptions { only_networks }).with_context(|| what.to_string())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // ros2-client warns on every start that ROS_DISTRO is unset: aerofed needs no ROS
@@ -509,8 +524,13 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<ExitCode> {
+    if !cli.dds_network.is_empty() {
+        configure_dds_networks(&cli.dds_network, "--dds-network")?;
+    }
+    // --dds-network wins over a launch config's federation.dds_networks.
+    let networks_given = !cli.dds_network.is_empty();
     match cli.command {
-        Command::Exercise(a) => exercise_cmd(a),
+        Command::Exercise(a) => exercise_cmd(a, networks_given),
         Command::Verify(VerifyCommand::Nesc(a)) => verify_nesc(a),
         Command::Trim(a) => trim_cmd(a),
         Command::Fly(a) => fly_cmd(a),
@@ -538,11 +558,17 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
-fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
+fn exercise_cmd(a: ExerciseArgs, networks_given: bool) -> Result<ExitCode> {
     use aerofed::exercise::config::LaunchConfig;
     use aerofed::exercise::runner::{Exercise, Pacing, RunOptions, summary_text};
     use std::io::IsTerminal;
     let spec = LaunchConfig::from_file(&a.file)?;
+    if !spec.federation.dds_networks.is_empty() && !a.fast && !networks_given {
+        configure_dds_networks(
+            &spec.federation.dds_networks,
+            &format!("{}: federation.dds_networks", a.file.display()),
+        )?;
+    }
     let pacing = if a.fast {
         Pacing::Fast
     } else {

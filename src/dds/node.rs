@@ -89,7 +89,13 @@ pub struct Federation {
 impl Federation {
     /// Joins domain `domain_id` as ROS 2 node `/<node_name>`.
     pub fn join(domain_id: u16, node_name: &str) -> Result<Self, JoinError> {
-        let participant = DomainParticipantBuilder::new(domain_id)
+        let network = super::network::current();
+        let mut builder = DomainParticipantBuilder::new(domain_id)
+            .participant_announcement_period(super::network::ANNOUNCEMENT_PERIOD);
+        if !network.only_networks.is_empty() {
+            builder = builder.with_only_networks(network.only_networks.iter().copied());
+        }
+        let participant = builder
             .build()
             .map_err(|source| JoinError::Participant { domain_id, source })?;
         let context =

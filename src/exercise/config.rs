@@ -19,6 +19,7 @@
 //! [federation]
 //! name = "two-ship"                       # exercise name (summary, logs)
 //! domain = 0                              # DDS domain 0..=232 (absent: ROS_DOMAIN_ID, else 0)
+//! dds_networks = ["eth1"]                 # networks DDS uses: interface names or addresses (absent: all; --dds-network overrides)
 //! rate = { value = 60, unit = "Hz" }      # frame rate (absent: 60 Hz)
 //! duration = { value = 5, unit = "min" }  # how long the exercise runs (absent: until stopped)
 //! start_time = 2025-06-01T09:00:00Z       # UTC of t = 0, a TOML offset date-time
@@ -214,6 +215,9 @@ pub struct FederationSpec {
     pub name: String,
     /// DDS domain; `None`: `ROS_DOMAIN_ID`, else 0 (the runner decides).
     pub domain: Option<u16>,
+    /// The networks DDS uses (interface addresses or names, as `--dds-network`);
+    /// empty: every interface.
+    pub dds_networks: Vec<String>,
     /// Frame rate, Hz.
     pub rate_hz: f64,
     /// Exercise length, s; `None`: until stopped.
@@ -623,6 +627,7 @@ struct AtmospherePath {
 struct RawFederation {
     name: Spanned<String>,
     domain: Option<Spanned<i64>>,
+    dds_networks: Option<Vec<Spanned<String>>>,
     rate: Option<Spanned<Quantity>>,
     duration: Option<Spanned<Quantity>>,
     start_time: Option<Spanned<toml::value::Datetime>>,
@@ -1115,6 +1120,18 @@ impl Parser<'_> {
                 Some(v as u16)
             }
         };
+        let mut dds_networks = Vec::new();
+        for n in r.dds_networks.iter().flatten() {
+            let v = n.get_ref().trim();
+            if v.is_empty() || v.contains(char::is_whitespace) {
+                return Err(self.err(
+                    n,
+                    "federation.dds_networks",
+                    format!("{v:?} is not an interface address or name"),
+                ));
+            }
+            dds_networks.push(v.to_string());
+        }
         let rate_hz = match &r.rate {
             None => 60.0,
             Some(q) => self.ranged(
@@ -1150,6 +1167,7 @@ impl Parser<'_> {
         Ok(FederationSpec {
             name: self.name(&r.name, "federation.name")?,
             domain,
+            dds_networks,
             rate_hz,
             duration_s,
             start_time_unix_ns,

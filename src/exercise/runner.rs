@@ -243,6 +243,24 @@ pub struct ExerciseSummary {
     /// Fast mode: aircraft-frames advanced by the helper thread on the second core (0:
     /// the run used one core).
     pub helper_aircraft_frames: u64,
+    /// Aircraft of other federates joining, leaving (disposed), lost (nothing heard for
+    /// the object model's 12 s) and rejoining, in order.
+    pub federation_events: Vec<FederationEvent>,
+}
+
+/// What happened to an aircraft of another federate (real time on DDS).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FederationEvent {
+    /// Exercise time, s.
+    pub t_s: f64,
+    /// Entity id (`site.application.entity`).
+    pub entity_id: String,
+    /// Marking.
+    pub marking: String,
+    /// `joined`, `left` (its federate disposed it), `lost` (its federate crashed or the
+    /// network failed: nothing heard of it for 12 s, or its federate's DDS lease ran
+    /// out, 10 s for aerofed's) or `rejoined`.
+    pub event: &'static str,
 }
 
 /// Per-aircraft bookkeeping of the runner.
@@ -262,6 +280,9 @@ struct Tracked {
     overruns: u64,
     last: Option<FlightData>,
     last_seen_ns: i64,
+    /// An external aircraft: when its last `/fom/aircraft` sample arrived (exercise ns);
+    /// `None` before the first.
+    last_heard_ns: Option<i64>,
 }
 
 impl Tracked {
@@ -285,6 +306,7 @@ impl Tracked {
             overruns: 0,
             last: None,
             last_seen_ns: 0,
+            last_heard_ns: None,
         }
     }
 
@@ -418,6 +440,7 @@ pub struct Exercise {
     csv_divider: u64,
     atmosphere_divider: u64,
     failures: Vec<String>,
+    federation_events: Vec<FederationEvent>,
     files: Vec<PathBuf>,
     supervisor: Option<super::spawn::Supervisor>,
     /// Fast mode's helper thread, while a fast run is on.
@@ -750,6 +773,7 @@ impl Exercise {
             csv_divider: (rate / options.csv_rate_hz).round().max(1.0) as u64,
             atmosphere_divider: (rate / ATMOSPHERE_RATE_HZ).round().max(1.0) as u64,
             failures: Vec::new(),
+            federation_events: Vec::new(),
             files: vec![recording],
             supervisor: None,
             splitter: None,
@@ -1024,7 +1048,9 @@ impl Exercise {
                 Received::Sample { value, meta, .. } if meta.writer.prefix != own => {
                     aircraft.push(value)
                 }
-                Received::Disposed { key, meta, .. } if meta.writer.prefix != own => gone.push(key),
+                Received::Disposed { key, meta, reason } if meta.writer.prefix != own => {
+                    gone.push((key, reason))
+                }
                 _ => {}
             }
         }
@@ -1037,11 +1063,28 @@ impl Exercise {
         }
         for a in aircraft {
             self.record(now_ns, &a);
-            if crate::federation::validate::Validate::check(&a).is_ok()
-                && !self.tracked.contains_key(&a.entity_id)
-            {
-                info!(entity = %a.entity_id, marking = %a.marking.as_str(), "an aircraft of another federate joined");
-                self.track(a.entity_id, a.marking.as_str(), true)?;
+            if crate::federation::validate::Validate::check(&a).is_err() {
+                continue;
+            }
+            let id = a.entity_id;
+            match self.tracked.get_mut(&id) {
+                None => {
+                    info!(entity = %id, marking = %a.marking.as_str(), "an aircraft of another federate joined");
+                    self.track(id, a.marking.as_str(), true)?;
+                    if let Some(t) = self.tracked.get_mut(&id) {
+                        t.last_heard_ns = Some(now_ns);
+                    }
+                    self.federation_event(t_s, id, a.marking.as_str(), "joined");
+                }
+                Some(t) if t.external => {
+                    t.last_heard_ns = Some(now_ns);
+                    if t.removed {
+                        t.removed = false;
+                        info!(entity = %id, marking = %a.marking.as_str(), "an aircraft of another federate rejoined");
+                        self.federation_event(t_s, id, a.marking.as_str(), "rejoined");
+                    }
+                }
+                Some(_) => {}
             }
         }
         for fd in flights {
@@ -1058,15 +1101,56 @@ impl Exercise {
                 }
             }
         }
-        for id in gone {
+        for (id, reason) in gone {
             if let Some(t) = self.tracked.get_mut(&id)
                 && t.external
+                && !t.removed
             {
-                info!(entity = %id, "an aircraft of another federate left");
                 t.removed = true;
+                let marking = t.marking.clone();
+                if reason == crate::dds::DisposeReason::Disposed {
+                    info!(entity = %id, marking = %marking, "an aircraft of another federate left");
+                    self.federation_event(t_s, id, &marking, "left");
+                } else {
+                    warn!(entity = %id, marking = %marking, "an aircraft of another federate was lost: its federate is gone from DDS");
+                    self.federation_event(t_s, id, &marking, "lost");
+                }
             }
         }
+        // Nothing heard for the object model's entity timeout: the federate crashed or
+        // the network failed. A later sample brings the aircraft back ("rejoined").
+        let timeout_ns = (crate::federation::wire::ENTITY_TIMEOUT_S * 1e9) as i64;
+        let lost: Vec<(EntityIdentifier, String)> = self
+            .tracked
+            .iter_mut()
+            .filter(|(_, t)| {
+                t.external && !t.removed && t.last_heard_ns.is_some_and(|h| now_ns - h > timeout_ns)
+            })
+            .map(|(id, t)| {
+                t.removed = true;
+                (*id, t.marking.clone())
+            })
+            .collect();
+        for (id, marking) in lost {
+            warn!(entity = %id, marking = %marking, "an aircraft of another federate was lost: nothing heard of it for 12 s");
+            self.federation_event(t_s, id, &marking, "lost");
+        }
         Ok(())
+    }
+
+    fn federation_event(
+        &mut self,
+        t_s: f64,
+        id: EntityIdentifier,
+        marking: &str,
+        event: &'static str,
+    ) {
+        self.federation_events.push(FederationEvent {
+            t_s,
+            entity_id: format!("{}.{}.{}", id.site, id.application, id.entity),
+            marking: marking.to_string(),
+            event,
+        });
     }
 
     fn send_atmosphere(&mut self, now_ns: i64) {
@@ -1499,6 +1583,7 @@ impl Exercise {
             files: self.files.clone(),
             failures: self.failures.clone(),
             helper_aircraft_frames: self.helper_aircraft_frames,
+            federation_events: self.federation_events.clone(),
         };
         let path = self.options.out_dir.join("summary.json");
         let json = serde_json::to_string_pretty(&summary)

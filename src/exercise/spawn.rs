@@ -24,20 +24,38 @@ use std::time::{Duration, Instant};
 
 use super::config::ExerciseSpec;
 
-/// RustDDS participants on one host find each other only in the first 12 port slots
-/// (`../shared/design/dds-notes.md`): the exercise, the atmosphere and the aircraft.
+/// Without multicast, RustDDS participants on one host find each other by unicast to
+/// 127.0.0.1 in the first 12 port slots only (`../shared/design/dds-notes.md`): the
+/// exercise, the atmosphere and the aircraft.
 pub const MAX_PARTICIPANTS_ON_HOST: usize = 12;
+/// With multicast discovery, RustDDS tries participant ids 0-119 for its ports.
+pub const MAX_PARTICIPANTS_WITH_MULTICAST: usize = 120;
 
 /// Why the federates could not be started.
 #[derive(Debug, thiserror::Error)]
 pub enum SpawnError {
-    /// Too many processes for one host's DDS discovery.
+    /// Too many processes for one host's DDS discovery without multicast.
     #[error(
         "--spawn: {aircraft} aircraft need {needed} DDS participants (the exercise, the atmosphere \
-         and one per aircraft), but RustDDS participants on one host find each other only in \
-         {MAX_PARTICIPANTS_ON_HOST} port slots; run this launch config without --spawn"
+         and one per aircraft), but no network interface that DDS uses here has multicast, and \
+         without it RustDDS participants on one host find each other only by unicast to \
+         127.0.0.1 in the first {MAX_PARTICIPANTS_ON_HOST} port slots. Give DDS a multicast-capable \
+         interface (--dds-network IFACE; in a network namespace of your own, `ip link set lo \
+         multicast on`), or run this launch config without --spawn"
     )]
     TooMany {
+        /// Aircraft in the launch config.
+        aircraft: usize,
+        /// Participants needed.
+        needed: usize,
+    },
+    /// More processes than RustDDS has participant ids for.
+    #[error(
+        "--spawn: {aircraft} aircraft need {needed} DDS participants (the exercise, the atmosphere \
+         and one per aircraft), more than the {MAX_PARTICIPANTS_WITH_MULTICAST} participant ids \
+         RustDDS has on one host and domain; run this launch config without --spawn"
+    )]
+    TooManyForIds {
         /// Aircraft in the launch config.
         aircraft: usize,
         /// Participants needed.
@@ -83,18 +101,30 @@ impl Supervisor {
     ) -> Result<Self, SpawnError> {
         let aircraft = spec.aircraft.len();
         let needed = aircraft + 2;
-        if needed > MAX_PARTICIPANTS_ON_HOST {
+        let networks = &crate::dds::network::current().only_networks;
+        if needed > MAX_PARTICIPANTS_WITH_MULTICAST {
+            return Err(SpawnError::TooManyForIds { aircraft, needed });
+        }
+        if needed > MAX_PARTICIPANTS_ON_HOST && !crate::dds::network::multicast_available(networks)
+        {
             return Err(SpawnError::TooMany { aircraft, needed });
         }
+        // The children use the networks this process uses.
+        let network_args: Vec<String> = networks
+            .iter()
+            .flat_map(|a| ["--dds-network".to_string(), a.to_string()])
+            .collect();
         let mut s = Supervisor::default();
         let file = spec.path.display().to_string();
         let mut atmosphere = Command::new(program);
+        atmosphere.args(&network_args);
         atmosphere.args(["federate", "atmosphere", "--exercise", &file, "--domain"]);
         atmosphere.arg(domain.to_string());
         s.spawn("atmosphere".into(), atmosphere, out_dir, program)?;
         for a in &spec.aircraft {
             let marking = a.marking.as_str().to_string();
             let mut c = Command::new(program);
+            c.args(&network_args);
             c.args([
                 "federate",
                 "exercise-aircraft",

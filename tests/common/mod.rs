@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod idl;
+pub mod netns;
 
 use std::path::PathBuf;
 

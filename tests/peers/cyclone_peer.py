@@ -12,7 +12,8 @@ Commands (one JSON object per line on stdout):
   sub  TYPE --topic T --expect N   subscribe; report every sample and dispose;
                                    exit 0 once N instances were seen and disposed
                                    (with --until-samples M: once M samples arrived,
-                                   for unkeyed topics such as the ROS mirrors)
+                                   for unkeyed topics such as the ROS mirrors; with
+                                   --stay: report until --timeout, exit 0)
   pub  TYPE --topic T --samples J  publish the JSON samples J every --period s;
                                    on the stdin line "dispose" dispose them all
                                    (repeatedly); exit at stdin EOF
@@ -52,6 +53,7 @@ START = time.monotonic()
 def emit(event, **kw):
     kw["event"] = event
     kw["elapsed_s"] = round(time.monotonic() - START, 4)
+    kw["wall_s"] = round(time.time(), 4)
     sys.stdout.write(json.dumps(kw) + "\n")
     sys.stdout.flush()
 
@@ -328,12 +330,12 @@ def cmd_sub(args, types):
         if args.until_samples and samples >= args.until_samples:
             emit("done", samples=samples)
             return 0
-        if not args.until_samples and len(seen) >= args.expect and seen <= disposed:
+        if not args.until_samples and not args.stay and len(seen) >= args.expect and seen <= disposed:
             emit("done", instances=len(seen))
             return 0
         time.sleep(0.005)
     emit("timeout", seen=len(seen), disposed=len(disposed))
-    return 3
+    return 0 if args.stay else 3
 
 
 def cmd_pub(args, types):
@@ -420,6 +422,7 @@ def main():
     ap.add_argument("--expect", type=int, default=1)
     ap.add_argument("--until-samples", type=int, default=0, help="sub: exit once this many samples arrived")
     ap.add_argument("--reliable", action="store_true", help="RELIABLE reader (default BEST_EFFORT)")
+    ap.add_argument("--stay", action="store_true", help="sub: report until --timeout (exit 0), even after every instance was disposed")
     ap.add_argument("--samples", default="[]")
     ap.add_argument("--period", type=float, default=0.1)
     ap.add_argument("--timeout", type=float, default=30.0)
