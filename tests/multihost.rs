@@ -817,3 +817,91 @@ fn spawn_without_multicast_explains_the_limit() {
         "{test}: {err}"
     );
 }
+
+/// A federate that starts after its peers delivers from its first frame: every sample it
+/// published reaches the Cyclone reader that was there first.
+#[test]
+fn a_late_federate_loses_no_sample_to_discovery() {
+    let test = "late joiner";
+    if !runnable(test, true) {
+        return;
+    }
+    let dir = common::scratch("multihost-late");
+    let net = Network::new("afml", 1, 214).unwrap_or_else(|e| panic!("{e}"));
+    let domain = 68u16;
+    let cyc_log = dir.join("cyclone.jsonl");
+    let mut cyclone = start(
+        &net,
+        1,
+        Path::new(&python()),
+        &[
+            repo()
+                .join("tests/peers/cyclone_peer.py")
+                .display()
+                .to_string(),
+            "sub".into(),
+            "Aircraft".into(),
+            "--idl-dir".into(),
+            repo().join("idl/aerofed_msgs/msg").display().to_string(),
+            "--domain".into(),
+            domain.to_string(),
+            "--topic".into(),
+            "rt/fom/aircraft".into(),
+            "--stay".into(),
+            "--timeout".into(),
+            "40".into(),
+        ],
+        &cyc_log,
+    );
+    // The reader is up and has announced itself before the federate starts.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !std::fs::read_to_string(&cyc_log)
+        .unwrap_or_default()
+        .contains("\"ready\"")
+    {
+        assert!(
+            Instant::now() < deadline,
+            "{test}: the Cyclone reader did not start"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_secs(2));
+    let mut args = aircraft_args("1.9.7", "LATE", 8.0, domain);
+    args.extend(["--duration".to_string(), "5".to_string()]);
+    let run = net
+        .command(1, &bin())
+        .args(&args)
+        .env("RUST_LOG", "info")
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{test}: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::thread::sleep(Duration::from_secs(1));
+    let _ = stop(&mut cyclone, Duration::from_secs(5));
+    drop(net);
+    let counters: Value = String::from_utf8_lossy(&run.stdout)
+        .lines()
+        .find_map(|l| serde_json::from_str::<Value>(l).ok())
+        .unwrap_or_else(|| panic!("{test}: no counters from the federate"));
+    let published = counters["counters"]["aircraft_published"].as_u64().unwrap();
+    let received = cyclone_view(&cyc_log)
+        .samples
+        .get(&(1, 9, 7))
+        .map_or(0, Vec::len) as u64;
+    let settled = String::from_utf8_lossy(&run.stderr)
+        .lines()
+        .find(|l| l.contains("discovery settled"))
+        .unwrap_or("")
+        .to_string();
+    eprintln!("{test}: published {published}, Cyclone received {received}; {settled}");
+    assert!(published >= 280, "{test}: only {published} frames in 5 s");
+    assert_eq!(
+        received, published,
+        "{test}: the reader that was there first missed samples"
+    );
+}

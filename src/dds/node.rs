@@ -128,6 +128,53 @@ impl Federation {
         })
     }
 
+    /// Waits until the discovery of the peers already on the domain has settled, so
+    /// that the first samples written after it reach them: a participant that joins
+    /// last otherwise writes its first frames before its writers have matched the
+    /// readers of the peers (about a second against Fast DDS: 60 samples lost).
+    ///
+    /// Returns when the count of remote readers known on the `/fom/*` and ROS topics has
+    /// not changed for `quiet`, but not before `min` (one SPDP and SEDP exchange with
+    /// peers that answer at once) nor after `max`. Returns the count. Blocks the calling
+    /// thread (call it before the frame clock starts).
+    pub fn settle_discovery(
+        &self,
+        min: std::time::Duration,
+        quiet: std::time::Duration,
+        max: std::time::Duration,
+    ) -> usize {
+        let own = rustdds::RTPSEntity::guid(&self.participant).prefix;
+        let count = || {
+            self.participant
+                .discovered_readers()
+                .iter()
+                .filter(|r| r.reader_proxy.remote_reader_guid.prefix != own)
+                .filter(|r| r.subscription_topic_data.topic_name().starts_with("rt/"))
+                .count()
+        };
+        let start = std::time::Instant::now();
+        let mut last = count();
+        let mut last_change = start;
+        loop {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            let now = std::time::Instant::now();
+            let n = count();
+            if n != last {
+                last = n;
+                last_change = now;
+            }
+            let waited = now - start;
+            if waited >= max || (waited >= min && now - last_change >= quiet) {
+                debug!(
+                    readers = last,
+                    waited_ms = waited.as_millis() as u64,
+                    "discovery settled"
+                );
+                return last;
+            }
+        }
+    }
+
     /// Joins the domain named by `ROS_DOMAIN_ID` (0 if unset).
     pub fn join_from_env(node_name: &str) -> Result<Self, JoinError> {
         Self::join(domain_id_from_env()?, node_name)

@@ -1346,6 +1346,18 @@ impl Exercise {
             Pacing::RealTime => {
                 if self.options.spawned {
                     self.wait_for_spawned(shutdown);
+                } else if let Backend::Dds(d) = &mut self.backend {
+                    // Peers that were there first get the first frame.
+                    use crate::federate::aircraft as fa;
+                    let readers = d.node.federation().settle_discovery(
+                        fa::START_DISCOVERY_MIN,
+                        fa::START_DISCOVERY_QUIET,
+                        fa::START_DISCOVERY_MAX,
+                    );
+                    info!(
+                        remote_readers = readers,
+                        "discovery settled; the clock starts"
+                    );
                 }
                 let period = FramePeriod::from_ns(self.period_ns)?;
                 let mut sched = FrameScheduler::start(

@@ -50,6 +50,13 @@ use crate::realtime::{
 };
 use crate::sim::StepError;
 
+/// Before its first frame the federate waits for the discovery of the peers already on
+/// the domain (at least this long, ...
+pub const START_DISCOVERY_MIN: Duration = Duration::from_millis(400);
+/// ... until no new remote reader was discovered for this long, ...
+pub const START_DISCOVERY_QUIET: Duration = Duration::from_millis(300);
+/// ... and at most this long).
+pub const START_DISCOVERY_MAX: Duration = Duration::from_secs(3);
 /// How long the federate keeps disposing its instances on shutdown.
 pub const DISPOSE_LINGER: Duration = Duration::from_millis(300);
 /// How many times each instance is disposed on shutdown.
@@ -560,6 +567,16 @@ pub fn run_with(
 ) -> Result<RunSummary, AircraftFederateError> {
     let period = FramePeriod::from_hz(rate_hz)?;
     let frame_dt_s = period.nominal_ns() * 1e-9;
+    // Peers that were there first get the first frame (see Federation::settle_discovery).
+    let readers = node.fed.settle_discovery(
+        START_DISCOVERY_MIN,
+        START_DISCOVERY_QUIET,
+        START_DISCOVERY_MAX,
+    );
+    info!(
+        remote_readers = readers,
+        "discovery settled; the frame clock starts"
+    );
     let clock = MonotonicClock::new();
     let mut sched =
         FrameScheduler::start(clock, period, OverrunPolicy::CatchUp { max_late_frames: 2 });
