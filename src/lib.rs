@@ -77,3 +77,4 @@ pub mod tables;
 pub mod trim;
 pub mod units;
 pub mod verify;
+pub mod weblvc;
