@@ -101,6 +101,10 @@ struct ExerciseArgs {
     /// Print summary.json to stdout instead of the text summary.
     #[arg(long)]
     json: bool,
+    /// Serve the exercise live to web browsers and WebLVC clients on this address
+    /// (e.g. 127.0.0.1:8088): the live view at http://ADDR/, WebLVC at ws://ADDR/weblvc.
+    #[arg(long, value_name = "ADDR", conflicts_with = "fast")]
+    weblvc: Option<String>,
 }
 
 #[derive(Args)]
@@ -344,7 +348,33 @@ enum FederateCommand {
     /// --spawn` starts): made exactly as the exercise makes it (start, autopilot,
     /// runway), flown in real time like `federate aircraft`, its CSV written alongside.
     ExerciseAircraft(ExerciseAircraftArgs),
+    /// The WebLVC gateway: serves the federation to web browsers and WebLVC clients
+    /// (JSON over WebSocket at ws://HOST:PORT/weblvc) and the live view at
+    /// http://HOST:PORT/. Stops cleanly on SIGINT/SIGTERM.
+    Weblvc(WeblvcArgs),
 }
+
+// ---- weblvc (issue 14) ----
+#[derive(Args)]
+struct WeblvcArgs {
+    /// Address to listen on (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:8088")]
+    listen: String,
+    /// DDS domain id (default: env ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    domain: Option<u16>,
+    /// Most WebSocket clients at once.
+    #[arg(long, default_value_t = 32)]
+    max_clients: usize,
+    /// An origin allowed to open the WebSocket besides the page's own (e.g.
+    /// http://sim.lan:8088; * allows any). Repeatable.
+    #[arg(long = "allow-origin")]
+    allow_origin: Vec<String>,
+    /// Aircraft expected (sizes the DDS readers' history).
+    #[arg(long, default_value_t = 256)]
+    instances: usize,
+}
+// ---- end weblvc ----
 
 #[derive(Args)]
 struct ExerciseAircraftArgs {
@@ -532,6 +562,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Federate(FederateCommand::Atmosphere(a)) => federate_atmosphere(a),
         Command::Federate(FederateCommand::Aircraft(a)) => federate_aircraft(a),
         Command::Federate(FederateCommand::ExerciseAircraft(a)) => federate_exercise_aircraft(a),
+        Command::Federate(FederateCommand::Weblvc(a)) => federate_weblvc(a),
         Command::Replay(a) => replay_cmd(a),
         Command::Plot(a) => plot_cmd(a),
         Command::Record(a) => record_cmd(a),
@@ -571,6 +602,7 @@ fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
     options.progress = pacing == Pacing::Fast && std::io::stderr().is_terminal();
     options.spawned = a.spawn;
     options.two_cores = !a.one_core;
+    options.weblvc = a.weblvc.clone();
     let shutdown = shutdown_flag()?;
     let supervisor = if a.spawn {
         let domain = match a.domain.or(spec.federation.domain) {
@@ -593,6 +625,10 @@ fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
         None
     };
     let mut ex = Exercise::new(spec, options)?;
+    if let Some(url) = ex.weblvc_url() {
+        // ---- weblvc (issue 14) ----
+        println!("live view: {url} (WebLVC: ws://{}weblvc)", url.trim_start_matches("http://"));
+    }
     if let Some(s) = supervisor {
         ex.supervise(s);
     }
@@ -1289,6 +1325,62 @@ fn federate_atmosphere(a: AtmosphereArgs) -> Result<ExitCode> {
     println!("{}", serde_json::to_string(&summary)?);
     Ok(ExitCode::SUCCESS)
 }
+
+// ---- weblvc (issue 14) ----
+fn federate_weblvc(a: WeblvcArgs) -> Result<ExitCode> {
+    use aerofed::dds::{MAX_DOMAIN_ID, domain_id_from_env};
+    use aerofed::weblvc::federate::{FederateOptions, run};
+    let domain = match a.domain {
+        Some(d) => d,
+        None => domain_id_from_env().context("reading ROS_DOMAIN_ID")?,
+    };
+    anyhow::ensure!(
+        domain <= MAX_DOMAIN_ID,
+        "--domain {domain}: the largest domain id is {MAX_DOMAIN_ID}"
+    );
+    anyhow::ensure!(
+        (1..=10_000).contains(&a.max_clients),
+        "--max-clients {}: must be 1-10000",
+        a.max_clients
+    );
+    anyhow::ensure!(
+        (1..=65_534).contains(&a.instances),
+        "--instances {}: must be 1-65534",
+        a.instances
+    );
+    for o in &a.allow_origin {
+        anyhow::ensure!(
+            o == "*" || o.starts_with("http://") || o.starts_with("https://"),
+            "--allow-origin {o:?}: must be an origin such as http://host:8088, or *"
+        );
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind(&a.listen))
+        .with_context(|| format!("--listen {}: cannot listen there", a.listen))?;
+    let addr = listener.local_addr()?;
+    println!("WebLVC gateway on DDS domain {domain}: live view http://{addr}/ , WebSocket ws://{addr}/weblvc");
+    let options = FederateOptions {
+        domain,
+        expected_entities: a.instances,
+        gateway: aerofed::weblvc::GatewayConfig {
+            max_clients: a.max_clients,
+            ..Default::default()
+        },
+        server: aerofed::weblvc::ServerConfig {
+            allow_origins: a.allow_origin,
+            ..Default::default()
+        },
+    };
+    let summary = rt.block_on(run(options, listener, shutdown_signal()))?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(ExitCode::SUCCESS)
+}
+// ---- end weblvc ----
 
 fn replay_cmd(a: ReplayArgs) -> Result<ExitCode> {
     use aerofed::record::replay::{ReplayOptions, replay_with};

@@ -107,6 +107,9 @@ pub struct RunOptions {
     /// Fast: a helper thread on a second core advances aircraft beside the frame loop
     /// ([`super::split`]). The results are the same either way.
     pub two_cores: bool,
+    /// Real time: serve the exercise to web browsers and WebLVC clients on this
+    /// address (`--weblvc`, [`crate::weblvc`]).
+    pub weblvc: Option<String>,
 }
 
 impl RunOptions {
@@ -124,6 +127,7 @@ impl RunOptions {
             progress: false,
             spawned: false,
             two_cores: true,
+            weblvc: None,
         }
     }
 }
@@ -424,6 +428,17 @@ pub struct Exercise {
     splitter: Option<super::split::FrameSplitter<RecordSink>>,
     /// What the helper thread advanced, once it has stopped.
     helper_aircraft_frames: u64,
+    /// The WebLVC gateway (`--weblvc`).
+    weblvc: Option<WebLvcLink>,
+}
+
+/// The exercise's WebLVC gateway: fed with every aircraft's records each frame; the
+/// interactions its clients send are applied like the script's.
+struct WebLvcLink {
+    gateway: crate::weblvc::SharedGateway,
+    server: crate::weblvc::WebLvcServer,
+    /// Local aircraft given to the gateway last frame (to end the ones removed).
+    local: Vec<EntityIdentifier>,
 }
 
 /// A recorded message other than the local aircraft's records (atmosphere samples,
@@ -754,9 +769,34 @@ impl Exercise {
             supervisor: None,
             splitter: None,
             helper_aircraft_frames: 0,
+            weblvc: None,
             options,
             spec,
         };
+        if let Some(addr) = ex.options.weblvc.clone() {
+            if ex.options.pacing != Pacing::RealTime {
+                return Err(ExerciseError::Options(
+                    "--weblvc serves a real-time exercise: it excludes --fast".into(),
+                ));
+            }
+            let gateway = crate::weblvc::Gateway::shared(crate::weblvc::GatewayConfig {
+                sim_epoch_ns: Some(ex.start_ns),
+                ..Default::default()
+            });
+            crate::weblvc::gateway::lock(&gateway).set_overlay(weblvc_overlay(&ex.spec));
+            let server = crate::weblvc::WebLvcServer::start(
+                &addr,
+                gateway.clone(),
+                crate::weblvc::ServerConfig::default(),
+            )
+            .map_err(|e| ExerciseError::Options(format!("--weblvc {addr}: {e}")))?;
+            info!(url = %server.url(), "WebLVC gateway serving the exercise");
+            ex.weblvc = Some(WebLvcLink {
+                gateway,
+                server,
+                local: Vec::new(),
+            });
+        }
         let ids: Vec<(EntityIdentifier, String)> = ex
             .backend
             .entities()
@@ -972,7 +1012,19 @@ impl Exercise {
                     t.sample(t_s, fd);
                 }
             }
+            if let Some(w) = self.weblvc.as_mut() {
+                let mut g = crate::weblvc::gateway::lock(&w.gateway);
+                g.update_flight_data(&r.flight_data);
+                g.update_aircraft(r.aircraft.clone(), crate::federate::aircraft::unix_now_ns());
+            }
             self.queue.push(Queued::Entity(id, now_ns, r));
+        }
+        if let Some(w) = self.weblvc.as_mut() {
+            let mut g = crate::weblvc::gateway::lock(&w.gateway);
+            for id in w.local.iter().filter(|id| !present.contains(id)) {
+                g.remove_object(id);
+            }
+            w.local.clone_from(&present);
         }
         // 3. Aircraft of other federates.
         self.poll_external(now_ns, t_s, csv_now)?;
@@ -994,6 +1046,8 @@ impl Exercise {
         for a in actions {
             self.apply(a, now_ns)?;
         }
+        // 6. What the WebLVC clients sent (validated by the gateway).
+        self.weblvc_frame(now_ns)?;
         for (id, t) in self.tracked.iter_mut() {
             if let Some(err) = self.engine.path_error_m(id) {
                 let captured = self
@@ -1033,6 +1087,19 @@ impl Exercise {
                 && meta.writer.prefix != own
             {
                 flights.push(value);
+            }
+        }
+        if let Some(w) = self.weblvc.as_ref() {
+            let mut g = crate::weblvc::gateway::lock(&w.gateway);
+            let wall = crate::federate::aircraft::unix_now_ns();
+            for fd in &flights {
+                g.update_flight_data(fd);
+            }
+            for a in &aircraft {
+                g.update_aircraft(a.clone(), wall);
+            }
+            for id in &gone {
+                g.remove_object(id);
             }
         }
         for a in aircraft {
@@ -1124,6 +1191,12 @@ impl Exercise {
         let Some(wire) = action.to_wire(MANAGER_ID, request, now_ns) else {
             return Ok(());
         };
+        self.apply_wire(wire, now_ns)
+    }
+
+    /// Applies one interaction: to the local aircraft it addresses, on DDS, in the
+    /// recording.
+    fn apply_wire(&mut self, wire: WireInteraction, now_ns: i64) -> Result<(), ExerciseError> {
         let dds = match &self.backend {
             Backend::Dds(d) => Some(d),
             Backend::Local(_) => None,
@@ -1207,6 +1280,44 @@ impl Exercise {
         }
         if let Err(e) = sent {
             warn!(error = %e, "interaction not written");
+        }
+        Ok(())
+    }
+
+    /// The live view's URL when the exercise serves WebLVC (`--weblvc`).
+    pub fn weblvc_url(&self) -> Option<String> {
+        self.weblvc.as_ref().map(|w| w.server.url())
+    }
+
+    /// Gives the gateway its periodic work and applies what its clients sent.
+    fn weblvc_frame(&mut self, now_ns: i64) -> Result<(), ExerciseError> {
+        use crate::weblvc::interaction::FedInteraction;
+        let Some(w) = self.weblvc.as_ref() else {
+            return Ok(());
+        };
+        let outbox = {
+            let mut g = crate::weblvc::gateway::lock(&w.gateway);
+            if self.frame_index % 6 == 0 {
+                g.tick(crate::federate::aircraft::unix_now_ns());
+            }
+            g.take_outbox()
+        };
+        for (client, i) in outbox {
+            info!(client, interaction = i.interaction_type(), "WebLVC client interaction");
+            let wire = match i {
+                FedInteraction::Autopilot(c) => WireInteraction::Autopilot(c),
+                FedInteraction::PilotInput(p) => WireInteraction::PilotInput(p),
+                FedInteraction::StopFreeze(m) => WireInteraction::StopFreeze(m),
+                FedInteraction::StartResume(m) => WireInteraction::StartResume(m),
+                FedInteraction::CreateEntity(m) => WireInteraction::CreateEntity(m),
+                FedInteraction::RemoveEntity(m) => WireInteraction::RemoveEntity(m),
+                FedInteraction::Acknowledge(m) => {
+                    // The exercise asks nothing a client could answer: recorded only.
+                    self.record(now_ns, &m);
+                    continue;
+                }
+            };
+            self.apply_wire(wire, now_ns)?;
         }
         Ok(())
     }
@@ -1553,6 +1664,45 @@ fn flight_data_plausible(fd: &FlightData) -> bool {
         ]
         .iter()
         .all(|v| v.is_finite())
+}
+
+/// What the live view draws besides the aircraft: the routes (not the holds' own) and
+/// the holds as racetracks.
+pub fn weblvc_overlay(spec: &ExerciseSpec) -> serde_json::Value {
+    use serde_json::json;
+    let holds: Vec<&str> = spec.holds.iter().map(|h| h.name.as_str()).collect();
+    let routes: Vec<serde_json::Value> = spec
+        .routes
+        .iter()
+        .filter(|r| !holds.contains(&r.name.as_str()))
+        .map(|r| {
+            let wps: Vec<serde_json::Value> = r
+                .waypoints
+                .iter()
+                .map(|w| {
+                    let p = w.position();
+                    json!({"name": w.name, "lat": p.lat_rad.to_degrees(), "lon": p.lon_rad.to_degrees()})
+                })
+                .collect();
+            json!({"name": r.name, "closed": r.closed, "waypoints": wps})
+        })
+        .collect();
+    let hold_list: Vec<serde_json::Value> = spec
+        .holds
+        .iter()
+        .map(|h| {
+            json!({
+                "name": h.name,
+                "lat": h.fix.lat_rad.to_degrees(),
+                "lon": h.fix.lon_rad.to_degrees(),
+                "inbound_deg": h.inbound_course_rad.to_degrees(),
+                "leg_m": h.leg_m,
+                "radius_m": h.radius_m,
+                "right": h.turn == super::route::TurnDirection::Right,
+            })
+        })
+        .collect();
+    json!({"exercise": spec.federation.name, "routes": routes, "holds": hold_list})
 }
 
 /// The waypoints of every route and hold, for the track picture.

@@ -1626,7 +1626,10 @@ mod tests {
         assert!((c.world_location[1] - 10.0).abs() < 1e-9);
         assert!((c.world_location[2] - 1500.0).abs() < 1e-6);
         assert!((c.velocity[0] - 100.0).abs() < 1e-3 && c.velocity[1].abs() < 1e-3);
-        assert!(c.orientation.iter().all(|x| x.abs() < 1e-6), "{:?}", c.orientation);
+        // Heading north (0 or, rounded through f32, just under 2π), level.
+        let h = c.orientation[0];
+        assert!(h.min(std::f64::consts::TAU - h) < 1e-6, "{:?}", c.orientation);
+        assert!(c.orientation[1..].iter().all(|x| x.abs() < 1e-6), "{:?}", c.orientation);
         assert!(c.acceleration.is_none());
     }
 }
