@@ -627,7 +627,10 @@ fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
     let mut ex = Exercise::new(spec, options)?;
     if let Some(url) = ex.weblvc_url() {
         // ---- weblvc (issue 14) ----
-        println!("live view: {url} (WebLVC: ws://{}weblvc)", url.trim_start_matches("http://"));
+        println!(
+            "live view: {url} (WebLVC: ws://{}weblvc)",
+            url.trim_start_matches("http://")
+        );
     }
     if let Some(s) = supervisor {
         ex.supervise(s);
@@ -1363,7 +1366,9 @@ fn federate_weblvc(a: WeblvcArgs) -> Result<ExitCode> {
         .block_on(tokio::net::TcpListener::bind(&a.listen))
         .with_context(|| format!("--listen {}: cannot listen there", a.listen))?;
     let addr = listener.local_addr()?;
-    println!("WebLVC gateway on DDS domain {domain}: live view http://{addr}/ , WebSocket ws://{addr}/weblvc");
+    println!(
+        "WebLVC gateway on DDS domain {domain}: live view http://{addr}/ , WebSocket ws://{addr}/weblvc"
+    );
     let options = FederateOptions {
         domain,
         expected_entities: a.instances,

@@ -1303,7 +1303,11 @@ impl Exercise {
             g.take_outbox()
         };
         for (client, i) in outbox {
-            info!(client, interaction = i.interaction_type(), "WebLVC client interaction");
+            info!(
+                client,
+                interaction = i.interaction_type(),
+                "WebLVC client interaction"
+            );
             let wire = match i {
                 FedInteraction::Autopilot(c) => WireInteraction::Autopilot(c),
                 FedInteraction::PilotInput(p) => WireInteraction::PilotInput(p),

@@ -22,8 +22,8 @@ use super::gateway::{Gateway, GatewayConfig, GatewayCounters, SharedGateway, loc
 use super::interaction::FedInteraction;
 use super::server::{ServerConfig, serve};
 use crate::dds::{
-    EndpointError, Federation, JoinError, KeyedReader, KeyedWriter, PublishError, Reader,
-    Received, Writer,
+    EndpointError, Federation, JoinError, KeyedReader, KeyedWriter, PublishError, Reader, Received,
+    Writer,
 };
 use crate::federate::aircraft::unix_now_ns;
 use crate::federation::wire::{
@@ -216,9 +216,14 @@ pub async fn run_with(
     let mut e = Endpoints::new(&fed, n)?;
     let own = rustdds::RTPSEntity::guid(fed.participant());
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let server = tokio::spawn(serve(listener, gateway.clone(), options.server.clone(), async {
-        let _ = stop_rx.await;
-    }));
+    let server = tokio::spawn(serve(
+        listener,
+        gateway.clone(),
+        options.server.clone(),
+        async {
+            let _ = stop_rx.await;
+        },
+    ));
     info!(domain = options.domain, %listen, "WebLVC gateway running: http://{listen}/");
     let mut summary = RunSummary {
         domain_id: options.domain,

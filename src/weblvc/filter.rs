@@ -210,7 +210,10 @@ impl Filter {
         }
         if m.contains_key("min") || m.contains_key("max") {
             if let Some(k) = m.keys().find(|k| *k != "min" && *k != "max") {
-                return Err(err(path, format!("a range has only min and max, not {k:?}")));
+                return Err(err(
+                    path,
+                    format!("a range has only min and max, not {k:?}"),
+                ));
             }
             let min = m.get("min").cloned();
             let max = m.get("max").cloned();
@@ -250,8 +253,11 @@ fn any_allowed(allowed: &[Allowed], v: &Value) -> bool {
     allowed.iter().any(|a| match a {
         Allowed::Equal(want) => equal(want, v),
         Allowed::Range { min, max } => {
-            min.as_ref().is_none_or(|m| compare(m, v).is_some_and(|o| o.is_le()))
-                && max.as_ref().is_none_or(|m| compare(v, m).is_some_and(|o| o.is_le()))
+            min.as_ref()
+                .is_none_or(|m| compare(m, v).is_some_and(|o| o.is_le()))
+                && max
+                    .as_ref()
+                    .is_none_or(|m| compare(v, m).is_some_and(|o| o.is_le()))
         }
         Allowed::Nested(f) => match v {
             Value::Object(m) => f.matches(m),
@@ -327,7 +333,10 @@ impl WorldBounds {
             "Polygon" => vec![parse_polygon(coords, "WorldBounds.coordinates")?],
             "MultiPolygon" => {
                 let Value::Array(list) = coords else {
-                    return Err(err("WorldBounds.coordinates", "must be an array of polygons"));
+                    return Err(err(
+                        "WorldBounds.coordinates",
+                        "must be an array of polygons",
+                    ));
                 };
                 list.iter()
                     .enumerate()
@@ -431,8 +440,10 @@ mod tests {
 
     #[test]
     fn all_any_and_or_not() {
-        let a = obj(json!({"Marking":"VIPER1","ForceIdentifier":1,"EntityType":[1,2,225,1,3,0,0],
-            "Coordinates":{"DeadReckoningAlgorithm":4}}));
+        let a = obj(
+            json!({"Marking":"VIPER1","ForceIdentifier":1,"EntityType":[1,2,225,1,3,0,0],
+            "Coordinates":{"DeadReckoningAlgorithm":4}}),
+        );
         assert!(filter(json!({})).matches(&a));
         assert!(filter(json!({"all":{"Marking":["VIPER1","X"]}})).matches(&a));
         assert!(!filter(json!({"all":{"Marking":["X"]}})).matches(&a));

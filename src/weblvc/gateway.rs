@@ -218,7 +218,11 @@ fn full_update<'a>(
         object_name: &s.name,
         object_type: Some(PHYSICAL_ENTITY),
         timestamp: ts,
-        entity_identifier: Some([r.entity_id.site, r.entity_id.application, r.entity_id.entity]),
+        entity_identifier: Some([
+            r.entity_id.site,
+            r.entity_id.application,
+            r.entity_id.entity,
+        ]),
         entity_type: Some(entity_type_array(r)),
         marking: Some(r.marking.as_str()),
         force_identifier: Some(r.force_id),
@@ -429,6 +433,23 @@ impl Gateway {
         self.clients.get(&id).map(|c| c.counters)
     }
 
+    /// Every client's counters.
+    pub fn all_client_counters(&self) -> Vec<(ClientId, ClientCounters)> {
+        self.clients
+            .iter()
+            .map(|(id, c)| (*id, c.counters))
+            .collect()
+    }
+
+    /// The longest object queue of any client (at most one entry per object).
+    pub fn max_pending(&self) -> usize {
+        self.clients
+            .values()
+            .map(|c| c.pending.len())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Clients connected to the socket (whether or not they sent `Connect`).
     pub fn client_count(&self) -> usize {
         self.clients.len()
@@ -573,10 +594,9 @@ impl Gateway {
                     self.connect(id, e, now_ns);
                     Outcome::Continue
                 }
-                Ok(e) => Outcome::Close(format!(
-                    "the first message must be Connect, not {}",
-                    e.kind
-                )),
+                Ok(e) => {
+                    Outcome::Close(format!("the first message must be Connect, not {}", e.kind))
+                }
                 Err(e) => Outcome::Close(format!("the first message must be Connect: {e}")),
             };
         }
@@ -633,9 +653,11 @@ impl Gateway {
         tracing::info!(client = id, name = %name, "WebLVC client connected");
         for (i, m) in messages.into_iter().enumerate() {
             match super::protocol::envelope(m) {
-                Ok(env) if env.kind == "Connect" => {
-                    self.log(id, now_ns, format!("Connect.Messages[{i}]: a Connect inside Connect"))
-                }
+                Ok(env) if env.kind == "Connect" => self.log(
+                    id,
+                    now_ns,
+                    format!("Connect.Messages[{i}]: a Connect inside Connect"),
+                ),
                 Ok(env) => self.handle(id, env, now_ns),
                 Err(err) => self.log(id, now_ns, format!("Connect.Messages[{i}]: {err}")),
             }
@@ -745,7 +767,11 @@ impl Gateway {
 
     fn subscribe(&mut self, id: ClientId, e: &Envelope, now_ns: i64) {
         let object = e.kind == "SubscribeObject";
-        let key = if object { "ObjectType" } else { "InteractionType" };
+        let key = if object {
+            "ObjectType"
+        } else {
+            "InteractionType"
+        };
         let kind = match e.string(key) {
             Ok(k) => k.to_owned(),
             Err(err) => return self.bad(id, now_ns, err),
@@ -753,7 +779,11 @@ impl Gateway {
         let filter = match Filter::from_subscription(&e.body) {
             Ok(f) => f,
             Err(err) => {
-                return self.bad(id, now_ns, ProtocolError::field(&e.kind, &err.path, err.problem));
+                return self.bad(
+                    id,
+                    now_ns,
+                    ProtocolError::field(&e.kind, &err.path, err.problem),
+                );
             }
         };
         let max = self.config.max_subscriptions;
@@ -799,7 +829,11 @@ impl Gateway {
 
     fn unsubscribe(&mut self, id: ClientId, e: &Envelope, now_ns: i64) {
         let object = e.kind == "UnsubscribeObject";
-        let key = if object { "ObjectType" } else { "InteractionType" };
+        let key = if object {
+            "ObjectType"
+        } else {
+            "InteractionType"
+        };
         let kind = match e.string(key) {
             Ok(k) => k.to_owned(),
             Err(err) => return self.bad(id, now_ns, err),
@@ -815,7 +849,11 @@ impl Gateway {
         let before = list.len();
         list.retain(|s| s.kind != kind);
         if list.len() == before {
-            self.log(id, now_ns, format!("{}: not subscribed to {kind:?}", e.kind));
+            self.log(
+                id,
+                now_ns,
+                format!("{}: not subscribed to {kind:?}", e.kind),
+            );
         } else if object {
             self.refresh(id, now_ns);
         }
@@ -855,7 +893,10 @@ impl Gateway {
                     self.log(
                         id,
                         now_ns,
-                        format!("Interaction {kind}: not sent, {} interactions wait to be published", self.config.max_outbox),
+                        format!(
+                            "Interaction {kind}: not sent, {} interactions wait to be published",
+                            self.config.max_outbox
+                        ),
                     );
                     return;
                 }
@@ -1103,7 +1144,8 @@ impl Gateway {
             return;
         }
         if let (Some(dr), Some(g)) = (c.settings.server_dr, c.given.get_mut(&id)) {
-            let due = flush_held || g.held || dr_due(&g.last.record, &s.record, dr, now_ns - g.at_ns);
+            let due =
+                flush_held || g.held || dr_due(&g.last.record, &s.record, dr, now_ns - g.at_ns);
             if !due {
                 c.counters.updates_held_by_dr += 1;
                 return;
@@ -1158,7 +1200,9 @@ fn parse_server_dr(v: &Value) -> Result<Option<ServerDr>, String> {
         .keys()
         .find(|k| !["Enable", "PositionThreshold", "MaximumRate"].contains(&k.as_str()))
     {
-        return Err(format!("{k}: unknown member (Enable, PositionThreshold, MaximumRate)"));
+        return Err(format!(
+            "{k}: unknown member (Enable, PositionThreshold, MaximumRate)"
+        ));
     }
     let enable = match m.get("Enable") {
         Some(Value::Bool(b)) => *b,
@@ -1174,7 +1218,10 @@ fn parse_server_dr(v: &Value) -> Result<Option<ServerDr>, String> {
             },
         }
     };
-    let threshold = positive("PositionThreshold", crate::federation::wire::DR_POSITION_THRESHOLD_M)?;
+    let threshold = positive(
+        "PositionThreshold",
+        crate::federation::wire::DR_POSITION_THRESHOLD_M,
+    )?;
     let rate = positive("MaximumRate", 1e9)?;
     Ok(enable.then(|| ServerDr {
         position_threshold_m: threshold,
@@ -1203,7 +1250,9 @@ fn parse_object_bounds(v: &Value) -> Result<Option<(String, f64)>, String> {
                 )),
             }
         }
-        other => Err(format!("must be {{ObjectName, Range}} or null, not {other}")),
+        other => Err(format!(
+            "must be {{ObjectName, Range}} or null, not {other}"
+        )),
     }
 }
 
@@ -1256,12 +1305,17 @@ impl Renderer {
             match p {
                 Pending::Deleted => {
                     if let Some(s) = self.sent.remove(&id) {
-                        let ts = timestamp(batch.timestamp_format, s.record.sim_time_ns, batch.epoch_ns);
+                        let ts =
+                            timestamp(batch.timestamp_format, s.record.sim_time_ns, batch.epoch_ns);
                         out.push(object_deleted(&object_name(&id), Some(&ts)));
                     }
                 }
                 Pending::Update(snap) => {
-                    let ts = timestamp(batch.timestamp_format, snap.record.sim_time_ns, batch.epoch_ns);
+                    let ts = timestamp(
+                        batch.timestamp_format,
+                        snap.record.sim_time_ns,
+                        batch.epoch_ns,
+                    );
                     let coords = coordinates(&snap.record, batch.crs);
                     let text = match self.sent.get(&id) {
                         None => serde_json::to_string(&full_update(&snap, &coords, Some(ts))),
@@ -1270,7 +1324,8 @@ impl Renderer {
                             let p = &prev.record;
                             let ex = snap.extras;
                             let pe = prev.extras;
-                            let changed = |a: Option<f64>, b: Option<f64>| (a != b).then_some(a).flatten();
+                            let changed =
+                                |a: Option<f64>, b: Option<f64>| (a != b).then_some(a).flatten();
                             let u = AttributeUpdate {
                                 kind: "AttributeUpdate",
                                 object_name: snap.name(),
@@ -1284,13 +1339,20 @@ impl Renderer {
                                 damage_state: (r.damage_state != p.damage_state)
                                     .then_some(r.damage_state),
                                 is_frozen: (r.is_frozen != p.is_frozen).then_some(r.is_frozen),
-                                coordinates: (prev.coords.as_ref() != Some(&coords)).then_some(&coords),
-                                true_airspeed_mps: changed(ex.map(|e| e.tas_mps), pe.map(|e| e.tas_mps)),
+                                coordinates: (prev.coords.as_ref() != Some(&coords))
+                                    .then_some(&coords),
+                                true_airspeed_mps: changed(
+                                    ex.map(|e| e.tas_mps),
+                                    pe.map(|e| e.tas_mps),
+                                ),
                                 calibrated_airspeed_mps: changed(
                                     ex.map(|e| e.cas_mps),
                                     pe.map(|e| e.cas_mps),
                                 ),
-                                alt_msl_m: changed(ex.map(|e| e.alt_msl_m), pe.map(|e| e.alt_msl_m)),
+                                alt_msl_m: changed(
+                                    ex.map(|e| e.alt_msl_m),
+                                    pe.map(|e| e.alt_msl_m),
+                                ),
                                 on_ground: ex
                                     .map(|e| e.on_ground)
                                     .filter(|g| pe.map(|e| e.on_ground) != Some(*g)),
@@ -1329,7 +1391,8 @@ mod tests {
         let g = Geodetic::from_deg(lat, lon, 1500.0);
         let p = earth.geodetic_to_ecef(&g);
         // 100 m/s north.
-        let v = c_ecef_to_ned(g.lat_rad, g.lon_rad).transpose() * nalgebra::Vector3::new(100.0, 0.0, 0.0);
+        let v = c_ecef_to_ned(g.lat_rad, g.lon_rad).transpose()
+            * nalgebra::Vector3::new(100.0, 0.0, 0.0);
         let o = crate::federation::mapping::dis_orientation_from_local(
             g.lat_rad,
             g.lon_rad,
@@ -1385,7 +1448,11 @@ mod tests {
             msgs.insert(0, extra);
         }
         assert_eq!(
-            send(g, id, json!({"MessageKind":"Connect","ClientName":"t","Messages":msgs})),
+            send(
+                g,
+                id,
+                json!({"MessageKind":"Connect","ClientName":"t","Messages":msgs})
+            ),
             Outcome::Continue
         );
         (id, Renderer::new())
@@ -1396,9 +1463,15 @@ mod tests {
         let mut g = Gateway::new(GatewayConfig::default());
         let (id, _) = g.add_client().unwrap_or_else(|e| panic!("{e}"));
         let o = send(&mut g, id, json!({"MessageKind":"Configure"}));
-        assert!(matches!(o, Outcome::Close(ref r) if r.contains("Connect")), "{o:?}");
+        assert!(
+            matches!(o, Outcome::Close(ref r) if r.contains("Connect")),
+            "{o:?}"
+        );
         let (id, _) = g.add_client().unwrap_or_else(|e| panic!("{e}"));
-        assert!(matches!(g.handle_text(id, "not json", T0), Outcome::Close(_)));
+        assert!(matches!(
+            g.handle_text(id, "not json", T0),
+            Outcome::Close(_)
+        ));
     }
 
     #[test]
@@ -1424,7 +1497,9 @@ mod tests {
         assert_eq!(u["IsFrozen"], false);
         assert_eq!(u["Coordinates"]["DeadReckoningAlgorithm"], 4);
         let want = aircraft(3, 52.0, 10.0002, 0).world_location_ecef_m;
-        assert!((u["Coordinates"]["WorldLocation"][0].as_f64().unwrap_or(0.0) - want.x).abs() < 1e-6);
+        assert!(
+            (u["Coordinates"]["WorldLocation"][0].as_f64().unwrap_or(0.0) - want.x).abs() < 1e-6
+        );
         assert_eq!(g.client_counters(id).map(|c| c.updates_coalesced), Some(2));
         // The next carries only what changed.
         let mut a = aircraft(3, 52.0, 10.0003, T0 + 10);
@@ -1561,18 +1636,40 @@ mod tests {
             assert_eq!(g.handle_text(id, bad, T0), Outcome::Continue, "{bad}");
         }
         assert!(g.take_outbox().is_empty());
-        send(&mut g, id, json!({"MessageKind":"StatusLogRequest","Offset":1,"Length":10}));
+        send(
+            &mut g,
+            id,
+            json!({"MessageKind":"StatusLogRequest","Offset":1,"Length":10}),
+        );
         let f = frames(&mut g, &mut r, id);
         let log = &f.last().unwrap_or(&Value::Null)["Status"];
         let msgs: Vec<String> = log
             .as_array()
-            .map(|a| a.iter().map(|e| e["Message"].as_str().unwrap_or("").to_string()).collect())
+            .map(|a| {
+                a.iter()
+                    .map(|e| e["Message"].as_str().unwrap_or("").to_string())
+                    .collect()
+            })
             .unwrap_or_default();
         assert!(msgs[0].contains("unknown MessageKind"), "{msgs:?}");
-        assert!(msgs.iter().any(|m| m.contains("SubscribeObject.ObjectType")), "{msgs:?}");
-        assert!(msgs.iter().any(|m| m.contains("Configure.TimestampFormat")), "{msgs:?}");
-        assert!(msgs.iter().any(|m| m.contains("Configure.Colour")), "{msgs:?}");
-        assert!(msgs.iter().any(|m| m.contains("HeadingTrueRad") && m.contains("outside")), "{msgs:?}");
+        assert!(
+            msgs.iter()
+                .any(|m| m.contains("SubscribeObject.ObjectType")),
+            "{msgs:?}"
+        );
+        assert!(
+            msgs.iter().any(|m| m.contains("Configure.TimestampFormat")),
+            "{msgs:?}"
+        );
+        assert!(
+            msgs.iter().any(|m| m.contains("Configure.Colour")),
+            "{msgs:?}"
+        );
+        assert!(
+            msgs.iter()
+                .any(|m| m.contains("HeadingTrueRad") && m.contains("outside")),
+            "{msgs:?}"
+        );
         assert_eq!(log[0]["Index"], 1);
         // A valid interaction reaches the outbox.
         send(
@@ -1628,8 +1725,16 @@ mod tests {
         assert!((c.velocity[0] - 100.0).abs() < 1e-3 && c.velocity[1].abs() < 1e-3);
         // Heading north (0 or, rounded through f32, just under 2π), level.
         let h = c.orientation[0];
-        assert!(h.min(std::f64::consts::TAU - h) < 1e-6, "{:?}", c.orientation);
-        assert!(c.orientation[1..].iter().all(|x| x.abs() < 1e-6), "{:?}", c.orientation);
+        assert!(
+            h.min(std::f64::consts::TAU - h) < 1e-6,
+            "{:?}",
+            c.orientation
+        );
+        assert!(
+            c.orientation[1..].iter().all(|x| x.abs() < 1e-6),
+            "{:?}",
+            c.orientation
+        );
         assert!(c.acceleration.is_none());
     }
 }

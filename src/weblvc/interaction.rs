@@ -161,7 +161,10 @@ fn entity_id_in(v: &Value) -> Result<Value, String> {
 
 fn entity_type_in(v: &Value) -> Result<Value, String> {
     let Value::Array(a) = v else {
-        return Err(format!("must be an array of 7 numbers, not {}", json_type(v)));
+        return Err(format!(
+            "must be an array of 7 numbers, not {}",
+            json_type(v)
+        ));
     };
     if a.len() != 7 || a.iter().any(|x| x.as_u64().is_none()) {
         return Err(format!("{v} is not 7 non-negative integers"));
@@ -254,12 +257,18 @@ pub fn from_client(
         ("request_id", Value::from(request_id)),
     ];
     Ok(match interaction_type {
-        "WebLVC:StartResume" => FedInteraction::StartResume(from_params(interaction_type, params, &d)?),
-        "WebLVC:StopFreeze" => FedInteraction::StopFreeze(from_params(interaction_type, params, &d)?),
+        "WebLVC:StartResume" => {
+            FedInteraction::StartResume(from_params(interaction_type, params, &d)?)
+        }
+        "WebLVC:StopFreeze" => {
+            FedInteraction::StopFreeze(from_params(interaction_type, params, &d)?)
+        }
         "aerofed:AutopilotCommand" => {
             FedInteraction::Autopilot(from_params(interaction_type, params, &d)?)
         }
-        "aerofed:PilotInput" => FedInteraction::PilotInput(from_params(interaction_type, params, &d)?),
+        "aerofed:PilotInput" => {
+            FedInteraction::PilotInput(from_params(interaction_type, params, &d)?)
+        }
         "aerofed:CreateEntity" => {
             FedInteraction::CreateEntity(from_params(interaction_type, params, &d)?)
         }
@@ -289,7 +298,11 @@ fn to_params<T: Serialize>(interaction_type: &str, msg: &T) -> Map<String, Value
     };
     for (field, v) in m {
         let v = if is_entity_id(&v) {
-            let n = |k: &str| v[k].as_u64().and_then(|x| u16::try_from(x).ok()).unwrap_or(0);
+            let n = |k: &str| {
+                v[k].as_u64()
+                    .and_then(|x| u16::try_from(x).ok())
+                    .unwrap_or(0)
+            };
             Value::from(object_name(&EntityIdentifier::new(
                 n("site"),
                 n("application"),
@@ -358,22 +371,28 @@ mod tests {
 
     #[test]
     fn autopilot_from_client_and_back() {
-        let p = params(json!({"MessageKind":"Interaction","InteractionType":"aerofed:AutopilotCommand",
+        let p = params(
+            json!({"MessageKind":"Interaction","InteractionType":"aerofed:AutopilotCommand",
             "Target":"1.2.3","HeadingEngaged":true,"HeadingTrueRad":1.5,"AltitudeEngaged":true,
-            "AltMslM":1500.0,"AirspeedEngaged":true,"AirspeedMps":70.0,"SequenceNumber":7}));
+            "AltMslM":1500.0,"AirspeedEngaged":true,"AirspeedMps":70.0,"SequenceNumber":7}),
+        );
         let i = from_client("aerofed:AutopilotCommand", &p, 1).unwrap_or_else(|e| panic!("{e}"));
         let FedInteraction::Autopilot(c) = &i else {
             panic!("{i:?}")
         };
         assert_eq!(c.target, EntityIdentifier::new(1, 2, 3));
         assert!(c.heading_engaged && c.altitude_engaged && c.airspeed_engaged);
-        assert_eq!((c.heading_true_rad, c.alt_msl_m, c.airspeed_mps), (1.5, 1500.0, 70.0));
+        assert_eq!(
+            (c.heading_true_rad, c.alt_msl_m, c.airspeed_mps),
+            (1.5, 1500.0, 70.0)
+        );
         assert_eq!(c.sequence_number, 7);
         let back = i.to_params();
         assert_eq!(back["Target"], "1.2.3");
         assert_eq!(back["HeadingTrueRad"], 1.5);
         assert_eq!(back["AltMslM"], 1500.0);
-        let again = from_client("aerofed:AutopilotCommand", &back, 1).unwrap_or_else(|e| panic!("{e}"));
+        let again =
+            from_client("aerofed:AutopilotCommand", &back, 1).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(again, i);
     }
 
@@ -413,13 +432,33 @@ mod tests {
     #[test]
     fn errors_name_the_parameter() {
         let cases = [
-            (json!({"Target":"1.2.3","HeadingEngaged":true,"HeadingTrueRad":7.0}), "HeadingTrueRad", "outside"),
-            (json!({"Target":"1.2.3","HeadingTrueRad":"north"}), "HeadingTrueRad", "invalid type"),
+            (
+                json!({"Target":"1.2.3","HeadingEngaged":true,"HeadingTrueRad":7.0}),
+                "HeadingTrueRad",
+                "outside",
+            ),
+            (
+                json!({"Target":"1.2.3","HeadingTrueRad":"north"}),
+                "HeadingTrueRad",
+                "invalid type",
+            ),
             (json!({"Target":"1.2"}), "Target", "not an entity id"),
             (json!({"Target":"0.2.3"}), "Target", "0 (none)"),
-            (json!({"Target":"1.2.3","Heading":1.0}), "Heading", "unknown parameter"),
-            (json!({"Target":"1.2.3","AirspeedKind":5}), "AirspeedKind", "not a defined value"),
-            (json!({"Target":"1.2.3","SequenceNumber":-1}), "SequenceNumber", "invalid value"),
+            (
+                json!({"Target":"1.2.3","Heading":1.0}),
+                "Heading",
+                "unknown parameter",
+            ),
+            (
+                json!({"Target":"1.2.3","AirspeedKind":5}),
+                "AirspeedKind",
+                "not a defined value",
+            ),
+            (
+                json!({"Target":"1.2.3","SequenceNumber":-1}),
+                "SequenceNumber",
+                "invalid value",
+            ),
         ];
         for (p, param, reason) in cases {
             let e = from_client("aerofed:AutopilotCommand", &params(p.clone()), 1).unwrap_err();

@@ -553,11 +553,18 @@ mod tests {
             Timestamp::Millis(1_234_567_890_123)
         );
         assert_eq!(
-            timestamp(TimestampFormat::SimulationSeconds, 12_500_000_000, 2_000_000_000),
+            timestamp(
+                TimestampFormat::SimulationSeconds,
+                12_500_000_000,
+                2_000_000_000
+            ),
             Timestamp::Seconds(10.5)
         );
         assert_eq!(iso8601(0), "1970-01-01T00:00:00.000Z");
-        assert_eq!(iso8601(1_748_768_400_123_000_000), "2025-06-01T09:00:00.123Z");
+        assert_eq!(
+            iso8601(1_748_768_400_123_000_000),
+            "2025-06-01T09:00:00.123Z"
+        );
         assert_eq!(iso8601(951_782_400_000_000_000), "2000-02-29T00:00:00.000Z");
     }
 
@@ -572,6 +579,9 @@ mod tests {
         assert_eq!(v["TimestampFormat"], true);
         assert_eq!(v["Bogus"], false);
         let v: Value = serde_json::from_str(&object_deleted("1.2.3", None)).unwrap_or_default();
-        assert_eq!(v, serde_json::json!({"MessageKind":"ObjectDeleted","ObjectName":"1.2.3"}));
+        assert_eq!(
+            v,
+            serde_json::json!({"MessageKind":"ObjectDeleted","ObjectName":"1.2.3"})
+        );
     }
 }

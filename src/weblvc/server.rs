@@ -84,7 +84,10 @@ pub fn origin_allowed(origin: Option<&str>, host: Option<&str>, allow: &[String]
     let Some(origin) = origin else {
         return true;
     };
-    if allow.iter().any(|a| a == "*" || a.eq_ignore_ascii_case(origin)) {
+    if allow
+        .iter()
+        .any(|a| a == "*" || a.eq_ignore_ascii_case(origin))
+    {
         return true;
     }
     let Some(host) = host else {
@@ -190,7 +193,10 @@ async fn connection(
     };
     let (buf, head_len) = head;
     if head_len == 0 {
-        let r = text_response("431 Request Header Fields Too Large", "request head over 16 KiB\n");
+        let r = text_response(
+            "431 Request Header Fields Too Large",
+            "request head over 16 KiB\n",
+        );
         return stream.write_all(&r).await;
     }
     let mut headers = [httparse::EMPTY_HEADER; 64];
@@ -216,7 +222,12 @@ async fn connection(
                 "Content-Security-Policy: default-src 'none'; script-src 'self'; style-src 'unsafe-inline'; \
                  img-src 'self' data:; connect-src 'self' ws://{host}\r\n"
             );
-            let r = http_response("200 OK", "text/html; charset=utf-8", VIEW_HTML.as_bytes(), &csp);
+            let r = http_response(
+                "200 OK",
+                "text/html; charset=utf-8",
+                VIEW_HTML.as_bytes(),
+                &csp,
+            );
             stream.write_all(&r).await
         }
         "/view.js" => {
@@ -238,9 +249,11 @@ async fn connection(
             stream.write_all(&r).await
         }
         WS_PATH => {
-            let upgrade = header(&req, "Upgrade").is_some_and(|v| v.eq_ignore_ascii_case("websocket"));
+            let upgrade =
+                header(&req, "Upgrade").is_some_and(|v| v.eq_ignore_ascii_case("websocket"));
             let key = header(&req, "Sec-WebSocket-Key").map(str::to_owned);
-            let version_ok = header(&req, "Sec-WebSocket-Version").is_some_and(|v| v.trim() == "13");
+            let version_ok =
+                header(&req, "Sec-WebSocket-Version").is_some_and(|v| v.trim() == "13");
             let origin = header(&req, "Origin").map(str::to_owned);
             let (Some(key), true, true) = (key, upgrade, version_ok) else {
                 let r = text_response(
@@ -280,7 +293,13 @@ async fn connection(
                 .max_frame_size(Some(MAX_MESSAGE_BYTES))
                 .max_write_buffer_size(4 * 1024 * 1024);
             let leftover = buf[head_len..].to_vec();
-            let ws = WebSocketStream::from_partially_read(stream, leftover, Role::Server, Some(ws_config)).await;
+            let ws = WebSocketStream::from_partially_read(
+                stream,
+                leftover,
+                Role::Server,
+                Some(ws_config),
+            )
+            .await;
             info!(%peer, client = id, "WebSocket client");
             session(ws, id, notify, &gateway, config).await;
             lock(&gateway).remove_client(id);
@@ -404,12 +423,12 @@ impl WebLvcServer {
             .enable_all()
             .build()
             .map_err(ServerError::Runtime)?;
-        let listener = rt
-            .block_on(TcpListener::bind(addr))
-            .map_err(|source| ServerError::Bind {
-                addr: addr.to_owned(),
-                source,
-            })?;
+        let listener =
+            rt.block_on(TcpListener::bind(addr))
+                .map_err(|source| ServerError::Bind {
+                    addr: addr.to_owned(),
+                    source,
+                })?;
         let local_addr = listener.local_addr().map_err(ServerError::Runtime)?;
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::Builder::new()
@@ -458,14 +477,38 @@ mod tests {
     fn origins() {
         let none: Vec<String> = Vec::new();
         assert!(origin_allowed(None, Some("127.0.0.1:8088"), &none));
-        assert!(origin_allowed(Some("http://127.0.0.1:8088"), Some("127.0.0.1:8088"), &none));
-        assert!(origin_allowed(Some("http://localhost:8088"), Some("localhost:8088"), &none));
-        assert!(origin_allowed(Some("http://[::1]:8088"), Some("[::1]:8088"), &none));
-        assert!(!origin_allowed(Some("http://evil.example"), Some("127.0.0.1:8088"), &none));
+        assert!(origin_allowed(
+            Some("http://127.0.0.1:8088"),
+            Some("127.0.0.1:8088"),
+            &none
+        ));
+        assert!(origin_allowed(
+            Some("http://localhost:8088"),
+            Some("localhost:8088"),
+            &none
+        ));
+        assert!(origin_allowed(
+            Some("http://[::1]:8088"),
+            Some("[::1]:8088"),
+            &none
+        ));
+        assert!(!origin_allowed(
+            Some("http://evil.example"),
+            Some("127.0.0.1:8088"),
+            &none
+        ));
         // DNS rebinding: same origin, but a name that is not localhost.
-        assert!(!origin_allowed(Some("http://evil.example:8088"), Some("evil.example:8088"), &none));
+        assert!(!origin_allowed(
+            Some("http://evil.example:8088"),
+            Some("evil.example:8088"),
+            &none
+        ));
         let allow = vec!["http://sim.lan:8088".to_string()];
-        assert!(origin_allowed(Some("http://sim.lan:8088"), Some("sim.lan:8088"), &allow));
+        assert!(origin_allowed(
+            Some("http://sim.lan:8088"),
+            Some("sim.lan:8088"),
+            &allow
+        ));
         assert!(origin_allowed(Some("http://x"), None, &["*".to_string()]));
         assert!(!origin_allowed(Some("http://127.0.0.1:9"), None, &none));
     }
