@@ -446,32 +446,33 @@
       ctx.save();
       ctx.translate(x, y);
       ctx.rotate(p.hdg);
+      ctx.scale(1.45, 1.45);
       ctx.fillStyle = colour;
       ctx.strokeStyle = "#0b1220";
-      ctx.lineWidth = 1;
+      ctx.lineWidth = 0.8;
       ctx.fill(PLANE);
       ctx.stroke(PLANE);
       ctx.restore();
       if (state.selected === a.name) {
         ctx.strokeStyle = "#ffffff";
         ctx.lineWidth = 1.5;
-        ctx.beginPath(); ctx.arc(x, y, 17, 0, 2 * Math.PI); ctx.stroke();
+        ctx.beginPath(); ctx.arc(x, y, 21, 0, 2 * Math.PI); ctx.stroke();
       }
       if (a.frozen) {
         ctx.strokeStyle = "#ffb547";
         ctx.setLineDash([3, 3]);
-        ctx.beginPath(); ctx.arc(x, y, 21, 0, 2 * Math.PI); ctx.stroke();
+        ctx.beginPath(); ctx.arc(x, y, 25, 0, 2 * Math.PI); ctx.stroke();
         ctx.setLineDash([]);
       }
       const d = derived(a);
       ctx.fillStyle = "#e6eefb";
       ctx.font = "600 12px system-ui, 'DejaVu Sans', sans-serif";
-      ctx.fillText(a.marking, x + 16, y - 4);
+      ctx.fillText(a.marking, x + 20, y - 4);
       ctx.font = "11px ui-monospace, 'DejaVu Sans Mono', monospace";
       ctx.fillStyle = "#9fb3d1";
       const alt = d.altFt >= 18000 ? "FL" + String(Math.round(d.altFt / 100)).padStart(3, "0")
         : Math.round(d.altFt / 10) * 10 + " ft";
-      ctx.fillText(alt + "  " + Math.round(d.kt) + " kt" + (a.frozen ? "  FRZ" : ""), x + 16, y + 9);
+      ctx.fillText(alt + "  " + Math.round(d.kt) + " kt" + (a.frozen ? "  FRZ" : ""), x + 20, y + 9);
     }
   }
 
