@@ -2,6 +2,7 @@
 //! criterion benches in `benches/`; this is what `aerofed bench step` runs.
 
 pub mod federate;
+pub mod weblvc;
 
 use crate::environment::Environment;
 use crate::sim::{Simulation, StepError};

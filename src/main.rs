@@ -169,6 +169,10 @@ enum BenchCommand {
     /// process: overruns, frame-time percentiles, samples/s delivered, latency, and
     /// pilot input to the first published state that reflects it.
     Federate(BenchFederateArgs),
+    /// The WebLVC gateway under load: N aircraft at the rate on DDS, the gateway as its own
+    /// process, M WebSocket clients: updates/s and latency per client (p50, p99),
+    /// gateway CPU; then the same with one client stalled.
+    Weblvc(BenchWeblvcArgs),
     /// The reader process of `bench federate` (started by it).
     #[command(hide = true)]
     FederateReader {
@@ -204,6 +208,30 @@ struct BenchFederateArgs {
     #[arg(long)]
     json: bool,
 }
+
+// ---- weblvc (issue 14) ----
+#[derive(Args)]
+struct BenchWeblvcArgs {
+    /// Aircraft published.
+    #[arg(long, default_value_t = 500)]
+    aircraft: usize,
+    /// WebSocket clients.
+    #[arg(long, default_value_t = 8)]
+    clients: usize,
+    /// Seconds per phase (all reading; one stalled).
+    #[arg(long, default_value_t = 30.0)]
+    seconds: f64,
+    /// Publishing rate, Hz.
+    #[arg(long, default_value_t = 60.0)]
+    rate_hz: f64,
+    /// DDS domain id.
+    #[arg(long, default_value_t = 97)]
+    domain: u16,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+// ---- end weblvc ----
 
 /// A flight condition on the command line.
 #[derive(Args, Clone)]
@@ -547,6 +575,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(BenchCommand::Step(a)) => bench_step(a),
         Command::Performance { model, json } => performance(&model, json),
         Command::Bench(BenchCommand::Federate(a)) => bench_federate(a),
+        Command::Bench(BenchCommand::Weblvc(a)) => bench_weblvc(a),
         Command::Bench(BenchCommand::FederateReader {
             domain,
             aircraft,
@@ -1330,6 +1359,64 @@ fn federate_atmosphere(a: AtmosphereArgs) -> Result<ExitCode> {
 }
 
 // ---- weblvc (issue 14) ----
+fn bench_weblvc(a: BenchWeblvcArgs) -> Result<ExitCode> {
+    aerofed::realtime::FramePeriod::from_hz(a.rate_hz).with_context(|| "--rate-hz")?;
+    anyhow::ensure!(
+        a.domain <= aerofed::dds::MAX_DOMAIN_ID,
+        "--domain {}: the largest domain id is {}",
+        a.domain,
+        aerofed::dds::MAX_DOMAIN_ID
+    );
+    let mut gw =
+        std::process::Command::new(std::env::current_exe().context("finding this executable")?);
+    gw.args([
+        "federate",
+        "weblvc",
+        "--listen",
+        "127.0.0.1:0",
+        "--domain",
+        &a.domain.to_string(),
+    ]);
+    gw.args([
+        "--max-clients",
+        &(a.clients + 4).to_string(),
+        "--instances",
+        &a.aircraft.max(1).to_string(),
+    ]);
+    let r = aerofed::bench::weblvc::run(a.aircraft, a.clients, a.rate_hz, a.seconds, a.domain, gw)
+        .map_err(anyhow::Error::msg)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "{} aircraft at {} Hz, {} WebSocket clients, {} s per phase",
+            r.aircraft, r.rate_hz, r.clients, r.seconds
+        );
+        for p in [&r.all_reading, &r.one_stalled] {
+            println!(
+                "  {}: published {:.0}/s, gateway CPU {:.2} cores, slowest client {:.0} updates/s, p99 median {:.1} ms, worst {:.1} ms",
+                p.phase,
+                p.published_per_s,
+                p.gateway_cpu_cores,
+                p.min_updates_per_s,
+                p.median_p99_ms,
+                p.worst_p99_ms
+            );
+            for c in &p.clients {
+                println!(
+                    "    client {}: {:.0} updates/s, latency p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms",
+                    c.client, c.updates_per_s, c.latency_p50_ms, c.latency_p99_ms, c.latency_max_ms
+                );
+            }
+        }
+        println!(
+            "  p99 with one client stalled: {:+.1} % (median over the others)",
+            r.p99_change_pct
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn federate_weblvc(a: WeblvcArgs) -> Result<ExitCode> {
     use aerofed::dds::{MAX_DOMAIN_ID, domain_id_from_env};
     use aerofed::weblvc::federate::{FederateOptions, run};

@@ -40,7 +40,9 @@ impl Cdp {
         let req = url.into_client_request().expect("devtools url");
         let host = req.uri().authority().expect("authority").to_string();
         let stream = TcpStream::connect(host).await.expect("devtools port");
-        let config = WebSocketConfig::default().max_message_size(Some(64 << 20)).max_frame_size(Some(64 << 20));
+        let config = WebSocketConfig::default()
+            .max_message_size(Some(64 << 20))
+            .max_frame_size(Some(64 << 20));
         let (ws, _) = tokio_tungstenite::client_async_with_config(req, stream, Some(config))
             .await
             .expect("devtools websocket");
@@ -58,7 +60,10 @@ impl Cdp {
         if let Some(s) = session {
             msg["sessionId"] = Value::from(s);
         }
-        self.ws.send(Message::text(msg.to_string())).await.expect("cdp send");
+        self.ws
+            .send(Message::text(msg.to_string()))
+            .await
+            .expect("cdp send");
         let deadline = Instant::now() + Duration::from_secs(30);
         loop {
             let left = deadline
@@ -155,7 +160,16 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
     let mut ex = Command::new(env!("CARGO_BIN_EXE_aerofed"))
         .args(["exercise"])
         .arg(repo.join("launch-configs/p68b-level-49s.toml"))
-        .args(["--domain", "46", "--duration", "120", "--no-pictures", "--weblvc", "127.0.0.1:0", "--out"])
+        .args([
+            "--domain",
+            "46",
+            "--duration",
+            "120",
+            "--no-pictures",
+            "--weblvc",
+            "127.0.0.1:0",
+            "--out",
+        ])
         .arg(out.join("exercise"))
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
@@ -175,7 +189,10 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
     let url = rx
         .recv_timeout(Duration::from_secs(60))
         .expect("the exercise printed the live view's URL");
-    assert!(url.starts_with("http://127.0.0.1:") && url.ends_with('/'), "{url}");
+    assert!(
+        url.starts_with("http://127.0.0.1:") && url.ends_with('/'),
+        "{url}"
+    );
 
     // Chromium, headless, DevTools on a port of its choosing.
     let profile = out.join("profile");
@@ -206,7 +223,10 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
                 break format!("ws://127.0.0.1:{}{}", port.trim(), path.trim());
             }
         }
-        assert!(t0.elapsed() < Duration::from_secs(30), "chromium wrote no DevToolsActivePort");
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "chromium wrote no DevToolsActivePort"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     };
     let mut cdp = Cdp::open(&devtools).await;
@@ -215,7 +235,11 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         .await;
     let target_id = target["targetId"].as_str().expect("targetId").to_string();
     let att = cdp
-        .call("Target.attachToTarget", json!({"targetId": target_id, "flatten": true}), None)
+        .call(
+            "Target.attachToTarget",
+            json!({"targetId": target_id, "flatten": true}),
+            None,
+        )
         .await;
     let s = att["sessionId"].as_str().expect("sessionId").to_string();
     for m in ["Runtime.enable", "Log.enable", "Page.enable"] {
@@ -227,23 +251,39 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         Some(&s),
     )
     .await;
-    cdp.call("Page.navigate", json!({"url": url}), Some(&s)).await;
+    cdp.call("Page.navigate", json!({"url": url}), Some(&s))
+        .await;
 
     // The aircraft appears in the table.
     let t0 = Instant::now();
     loop {
         let rows = cdp
-            .eval(&s, "[...document.querySelectorAll('#rows tr')].map(r => r.innerText)")
+            .eval(
+                &s,
+                "[...document.querySelectorAll('#rows tr')].map(r => r.innerText)",
+            )
             .await;
-        if rows.as_array().is_some_and(|r| r.iter().any(|t| t.as_str().unwrap_or("").contains("VICTOR"))) {
+        if rows.as_array().is_some_and(|r| {
+            r.iter()
+                .any(|t| t.as_str().unwrap_or("").contains("VICTOR"))
+        }) {
             break;
         }
-        assert!(t0.elapsed() < Duration::from_secs(40), "the page shows no VICTOR: {rows}");
+        assert!(
+            t0.elapsed() < Duration::from_secs(40),
+            "the page shows no VICTOR: {rows}"
+        );
         tokio::time::sleep(Duration::from_millis(250)).await;
     }
-    let conn = cdp.eval(&s, "document.getElementById('conn').textContent").await;
+    let conn = cdp
+        .eval(&s, "document.getElementById('conn').textContent")
+        .await;
     assert_eq!(conn, "open");
-    let h0 = cdp.eval(&s, heading_deg_js()).await.as_f64().expect("heading");
+    let h0 = cdp
+        .eval(&s, heading_deg_js())
+        .await
+        .as_f64()
+        .expect("heading");
     // Select it in the table, type a heading 60° to the right and press Send.
     let target_deg = (h0 + 60.0).rem_euclid(360.0).round();
     let clicked = cdp
@@ -269,9 +309,17 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         }
     }
     let off = (h - target_deg).rem_euclid(360.0);
-    assert!(off.min(360.0 - off) < 5.0, "heading {h:.1}° after 60 s, commanded {target_deg}° (from {h0:.1}°)");
-    let log = cdp.eval(&s, "document.getElementById('log').innerText").await;
-    assert!(log.as_str().unwrap_or("").contains("autopilot to VICTOR"), "{log}");
+    assert!(
+        off.min(360.0 - off) < 5.0,
+        "heading {h:.1}° after 60 s, commanded {target_deg}° (from {h0:.1}°)"
+    );
+    let log = cdp
+        .eval(&s, "document.getElementById('log').innerText")
+        .await;
+    assert!(
+        log.as_str().unwrap_or("").contains("autopilot to VICTOR"),
+        "{log}"
+    );
     // Let the trail grow a little, then the picture.
     tokio::time::sleep(Duration::from_secs(2)).await;
     let shot = cdp
