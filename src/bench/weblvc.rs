@@ -308,7 +308,7 @@ fn measure(
     domain: u16,
 ) -> Result<WebLvcBenchReport, String> {
     let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
+        .worker_threads(2)
         .enable_all()
         .build()
         .map_err(|e| e.to_string())?;

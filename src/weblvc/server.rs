@@ -57,7 +57,7 @@ impl Default for ServerConfig {
         Self {
             allow_origins: Vec::new(),
             head_timeout: Duration::from_secs(5),
-            send_timeout: Duration::from_secs(30),
+            send_timeout: Duration::from_secs(60),
         }
     }
 }
