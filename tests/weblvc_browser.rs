@@ -148,21 +148,25 @@ fn heading_deg_js() -> &'static str {
      return a ? ((a.hdg * 180 / Math.PI) % 360 + 360) % 360 : null; })()"
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
-    let Some(browser) = chromium() else {
-        common::skip_or_fail("chromium is not installed (apt-get install chromium)");
-        return;
-    };
+struct Session {
+    cdp: Cdp,
+    s: String,
+    _ex: ChildGuard,
+    _chrome: ChildGuard,
+}
+
+/// Starts `config` as a real-time exercise with `--weblvc 127.0.0.1:0` on `domain` and
+/// opens its live view in headless chromium (DevTools session `s`).
+async fn open_view(browser: &std::path::Path, config: &str, domain: u16, scratch: &str) -> Session {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let out = common::scratch("weblvc_browser");
+    let out = common::scratch(scratch);
     // The README's main command, served live.
     let mut ex = Command::new(env!("CARGO_BIN_EXE_aerofed"))
         .args(["exercise"])
-        .arg(repo.join("launch-configs/p68b-level-49s.toml"))
+        .arg(repo.join(config))
         .args([
             "--domain",
-            "46",
+            &domain.to_string(),
             "--duration",
             "120",
             "--no-pictures",
@@ -176,7 +180,7 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         .spawn()
         .expect("spawning the exercise");
     let stdout = ex.stdout.take().expect("stdout");
-    let _ex = ChildGuard(Some(ex));
+    let ex_guard = ChildGuard(Some(ex));
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
@@ -197,7 +201,7 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
     // Chromium, headless, DevTools on a port of its choosing.
     let profile = out.join("profile");
     std::fs::create_dir_all(&profile).expect("profile dir");
-    let chrome = Command::new(&browser)
+    let chrome = Command::new(browser)
         .args([
             "--headless=new",
             "--no-sandbox",
@@ -213,7 +217,7 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         .stderr(Stdio::null())
         .spawn()
         .expect("spawning chromium");
-    let _chrome = ChildGuard(Some(chrome));
+    let chrome_guard = ChildGuard(Some(chrome));
     let port_file = profile.join("DevToolsActivePort");
     let t0 = Instant::now();
     let devtools = loop {
@@ -254,6 +258,42 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
     cdp.call("Page.navigate", json!({"url": url}), Some(&s))
         .await;
 
+    Session {
+        cdp,
+        s,
+        _ex: ex_guard,
+        _chrome: chrome_guard,
+    }
+}
+
+async fn screenshot(cdp: &mut Cdp, s: &str, path: &std::path::Path) {
+    let shot = cdp
+        .call("Page.captureScreenshot", json!({"format": "png"}), Some(s))
+        .await;
+    let png = base64_decode(shot["data"].as_str().expect("png data"));
+    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
+    std::fs::write(path, &png).expect("writing the screenshot");
+    eprintln!("screenshot: {} ({} bytes)", path.display(), png.len());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
+    let Some(browser) = chromium() else {
+        common::skip_or_fail("chromium is not installed (apt-get install chromium)");
+        return;
+    };
+    let Session {
+        mut cdp,
+        s,
+        _ex,
+        _chrome,
+    } = open_view(
+        &browser,
+        "launch-configs/p68b-level-49s.toml",
+        46,
+        "weblvc_browser",
+    )
+    .await;
     // The aircraft appears in the table.
     let t0 = Instant::now();
     loop {
@@ -322,18 +362,55 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
     );
     // Let the trail grow a little, then the picture.
     tokio::time::sleep(Duration::from_secs(2)).await;
-    let shot = cdp
-        .call("Page.captureScreenshot", json!({"format": "png"}), Some(&s))
-        .await;
-    let png = base64_decode(shot["data"].as_str().expect("png data"));
-    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .parent()
         .map(|p| p.join("weblvc-view.png"))
         .expect("target dir");
-    std::fs::write(&path, &png).expect("writing the screenshot");
-    eprintln!("screenshot: {} ({} bytes)", path.display(), png.len());
+    screenshot(&mut cdp, &s, &path).await;
     // Drain pending events, then: no console errors.
+    cdp.eval(&s, "1").await;
+    let errors = cdp.errors();
+    assert!(errors.is_empty(), "browser console errors: {errors:#?}");
+}
+
+/// The README's picture: 20 P68Bs in four holds (`racetrack-20.toml`) 40 s into the
+/// exercise. Not run by default (`cargo test --release --test weblvc_browser --
+/// --ignored` writes `target/weblvc-racetrack.png`).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore]
+async fn racetrack_picture() {
+    let Some(browser) = chromium() else {
+        common::skip_or_fail("chromium is not installed (apt-get install chromium)");
+        return;
+    };
+    let Session {
+        mut cdp,
+        s,
+        _ex,
+        _chrome,
+    } = open_view(
+        &browser,
+        "launch-configs/racetrack-20.toml",
+        47,
+        "weblvc_racetrack",
+    )
+    .await;
+    tokio::time::sleep(Duration::from_secs(40)).await;
+    let n = cdp
+        .eval(&s, "document.querySelectorAll('#rows tr').length")
+        .await;
+    assert_eq!(n, 20, "rows");
+    cdp.eval(
+        &s,
+        "document.querySelector('#rows tr:nth-child(3)').click(); 1",
+    )
+    .await;
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .map(|p| p.join("weblvc-racetrack.png"))
+        .expect("target dir");
+    screenshot(&mut cdp, &s, &path).await;
     cdp.eval(&s, "1").await;
     let errors = cdp.errors();
     assert!(errors.is_empty(), "browser console errors: {errors:#?}");

@@ -413,8 +413,27 @@
   }
   const PLANE = aircraftPath();
 
+  // Label boxes placed this frame: a label that would overlap one is moved down
+  // (stacked aircraft in a hold get readable labels with a leader line).
+  let placed = [];
+  function placeLabel(x, y, w, h) {
+    let dy = 0;
+    for (let i = 0; i < 10; i++) {
+      const b = { x: x + 18, y: y - 16 + dy, w, h };
+      if (!placed.some((p) => b.x < p.x + p.w && p.x < b.x + b.w && b.y < p.y + p.h && p.y < b.y + b.h)) {
+        placed.push(b);
+        return dy;
+      }
+      dy += h + 1;
+    }
+    placed.push({ x: x + 18, y: y - 16 + dy, w, h });
+    return dy;
+  }
+
   function drawAircraft(now) {
     const v = state.view;
+    placed = [];
+    const labels = [];
     for (const a of state.aircraft.values()) {
       if (a.t === null) continue;
       const colour = FORCE_COLOURS[a.force] || "#ffd166";
@@ -464,15 +483,31 @@
         ctx.beginPath(); ctx.arc(x, y, 25, 0, 2 * Math.PI); ctx.stroke();
         ctx.setLineDash([]);
       }
+      labels.push({ a, x, y });
+    }
+    // Labels after every symbol, the selected aircraft's first.
+    labels.sort((p, q) => (q.a.name === state.selected) - (p.a.name === state.selected) || q.a.h - p.a.h);
+    for (const { a, x, y } of labels) {
       const d = derived(a);
-      ctx.fillStyle = "#e6eefb";
-      ctx.font = "600 12px system-ui, 'DejaVu Sans', sans-serif";
-      ctx.fillText(a.marking, x + 20, y - 4);
-      ctx.font = "11px ui-monospace, 'DejaVu Sans Mono', monospace";
-      ctx.fillStyle = "#9fb3d1";
       const alt = d.altFt >= 18000 ? "FL" + String(Math.round(d.altFt / 100)).padStart(3, "0")
         : Math.round(d.altFt / 10) * 10 + " ft";
-      ctx.fillText(alt + "  " + Math.round(d.kt) + " kt" + (a.frozen ? "  FRZ" : ""), x + 20, y + 9);
+      const line2 = alt + "  " + Math.round(d.kt) + " kt" + (a.frozen ? "  FRZ" : "");
+      ctx.font = "11px ui-monospace, 'DejaVu Sans Mono', monospace";
+      const w = Math.max(ctx.measureText(line2).width, a.marking.length * 8) + 6;
+      const dy = placeLabel(x, y, w, 27);
+      if (dy > 0) {
+        ctx.strokeStyle = "rgba(159, 179, 209, 0.45)";
+        ctx.lineWidth = 1;
+        ctx.beginPath(); ctx.moveTo(x + 8, y + 4); ctx.lineTo(x + 18, y - 4 + dy); ctx.stroke();
+      }
+      ctx.fillStyle = "rgba(10, 20, 36, 0.7)";
+      ctx.fillRect(x + 18, y - 16 + dy, w, 27);
+      ctx.fillStyle = a.name === state.selected ? "#ffffff" : "#e6eefb";
+      ctx.font = "600 12px system-ui, 'DejaVu Sans', sans-serif";
+      ctx.fillText(a.marking, x + 21, y - 4 + dy);
+      ctx.font = "11px ui-monospace, 'DejaVu Sans Mono', monospace";
+      ctx.fillStyle = "#9fb3d1";
+      ctx.fillText(line2, x + 21, y + 8 + dy);
     }
   }
 
