@@ -2,7 +2,8 @@
 //! DevTools protocol (a WebSocket, with the same crate as the gateway). A real-time
 //! exercise runs with `--weblvc 127.0.0.1:0` (domain 46); the page must show its
 //! aircraft, the browser console must stay free of errors, and a heading typed into
-//! the page and sent with its button must turn the aircraft. The screenshot goes to
+//! the page and sent with its button must turn the aircraft, and its Freeze and Resume
+//! buttons must freeze and resume it. The screenshot goes to
 //! `target/weblvc-view.png`. Skipped when chromium is missing, except under CI.
 
 mod common;
@@ -360,6 +361,27 @@ async fn live_view_shows_the_exercise_and_turns_an_aircraft() {
         log.as_str().unwrap_or("").contains("autopilot to VICTOR"),
         "{log}"
     );
+    // Freeze and Resume from the page: the table's frozen column follows IsFrozen.
+    let frozen_cell = "(() => { const tr = [...document.querySelectorAll('#rows tr')].find(r => r.innerText.includes('VICTOR')); \
+                       return tr ? tr.lastElementChild.textContent : null; })()";
+    for (button, want) in [("freeze", "yes"), ("resume", "–")] {
+        let clicked = cdp
+            .eval(&s, &format!("(() => {{ const b = document.getElementById('{button}'); if (b.disabled) return 'disabled'; b.click(); return 'ok'; }})()"))
+            .await;
+        assert_eq!(clicked, "ok", "{button}");
+        let t0 = Instant::now();
+        loop {
+            let cell = cdp.eval(&s, frozen_cell).await;
+            if cell == want {
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(15),
+                "after {button} the frozen column reads {cell}"
+            );
+            tokio::time::sleep(Duration::from_millis(250)).await;
+        }
+    }
     // Let the trail grow a little, then the picture.
     tokio::time::sleep(Duration::from_secs(2)).await;
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
