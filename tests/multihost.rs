@@ -30,6 +30,10 @@ use common::ChildGuard;
 use common::netns::Network;
 use serde_json::Value;
 
+/// The outage tests run side by side (each in its own network); the 50-process test and
+/// the start-up measurement run alone, so that the host's two cores are theirs.
+static HOST: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
 fn wall_now() -> f64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -299,6 +303,7 @@ fn federation_through_faults(prefix: &str, subnet: u8, domain: u16, o: Outage) {
     if !runnable(&test, true) {
         return;
     }
+    let _shared = HOST.read().unwrap_or_else(|e| e.into_inner());
     let dir = common::scratch(&format!("multihost-{prefix}"));
     let net = Network::new(prefix, 4, subnet).unwrap_or_else(|e| panic!("{e}"));
     let b = bin();
@@ -744,6 +749,7 @@ fn fifty_federate_processes_on_one_host_with_multicast() {
     if !runnable(test, false) {
         return;
     }
+    let _alone = HOST.write().unwrap_or_else(|e| e.into_inner());
     let dir = common::scratch("multihost-spawn50");
     let n = 50;
     let cfg = write_many_aircraft(&dir, n, 66, 20.0);
@@ -771,11 +777,16 @@ fn fifty_federate_processes_on_one_host_with_multicast() {
     let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
     let aircraft = summary["aircraft"].as_array().unwrap();
     assert_eq!(aircraft.len(), n, "{test}: aircraft in the summary");
-    let flown = aircraft
+    // 140 kt for 20 s is 1.44 km.
+    let short: Vec<String> = aircraft
         .iter()
-        .filter(|a| a["distance_km"].as_f64().is_some_and(|d| d > 1.0))
-        .count();
-    assert_eq!(flown, n, "{test}: aircraft that flew > 1 km of the 20 s");
+        .filter(|a| !a["distance_km"].as_f64().is_some_and(|d| d > 1.0))
+        .map(|a| format!("{} {}", a["marking"], a["distance_km"]))
+        .collect();
+    assert!(
+        short.is_empty(),
+        "{test}: aircraft that flew less than 1 km of the 20 s at 140 kt: {short:?}"
+    );
     assert_eq!(
         summary["failures"].as_array().map(Vec::len),
         Some(0),
@@ -826,6 +837,7 @@ fn a_late_federate_loses_no_sample_to_discovery() {
     if !runnable(test, true) {
         return;
     }
+    let _alone = HOST.write().unwrap_or_else(|e| e.into_inner());
     let dir = common::scratch("multihost-late");
     let net = Network::new("afml", 1, 214).unwrap_or_else(|e| panic!("{e}"));
     let domain = 68u16;
@@ -854,7 +866,7 @@ fn a_late_federate_loses_no_sample_to_discovery() {
         &cyc_log,
     );
     // The reader is up and has announced itself before the federate starts.
-    let deadline = Instant::now() + Duration::from_secs(20);
+    let deadline = Instant::now() + Duration::from_secs(60);
     while !std::fs::read_to_string(&cyc_log)
         .unwrap_or_default()
         .contains("\"ready\"")
