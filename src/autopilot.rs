@@ -147,6 +147,16 @@ impl Modes {
     pub fn any(&self) -> bool {
         self.heading || self.altitude || self.vertical_speed || self.airspeed
     }
+
+    /// The loops engaged in both `self` and `other`.
+    pub fn and(&self, other: &Modes) -> Modes {
+        Modes {
+            heading: self.heading && other.heading,
+            altitude: self.altitude && other.altitude,
+            vertical_speed: self.vertical_speed && other.vertical_speed,
+            airspeed: self.airspeed && other.airspeed,
+        }
+    }
 }
 
 /// Targets of the loops.
@@ -231,6 +241,29 @@ impl Autopilot {
             speed_int: 0.0,
             r_washout: 0.0,
             beta_int: 0.0,
+        }
+    }
+
+    /// Disengages the loops set in `modes` (the others stay as they are) and clears
+    /// their integrators, so that a later engagement starts afresh: what a pilot's
+    /// control input does to the modes it overrides (control-wheel steering).
+    pub fn release(&mut self, modes: Modes) {
+        if modes.heading {
+            self.modes.heading = false;
+            self.phi_int = 0.0;
+            self.beta_int = 0.0;
+        }
+        if modes.altitude || modes.vertical_speed {
+            self.modes.altitude &= !modes.altitude;
+            self.modes.vertical_speed &= !modes.vertical_speed;
+            if !(self.modes.altitude || self.modes.vertical_speed) {
+                self.theta_int = 0.0;
+                self.vs_int = 0.0;
+            }
+        }
+        if modes.airspeed {
+            self.modes.airspeed = false;
+            self.speed_int = 0.0;
         }
     }
 
@@ -359,6 +392,48 @@ mod tests {
             "nose up needs trailing edge up (negative)"
         );
         assert!(c.throttle[0] > 0.0);
+    }
+
+    #[test]
+    fn release_disengages_only_the_given_loops_and_clears_their_integrators() {
+        let m = Measurements {
+            qbar_pa: 3500.0,
+            tas_mps: 80.0,
+            ..Default::default()
+        };
+        let mut ap = Autopilot::new(AutopilotGains::default(), Controls::default(), 0.0, &m);
+        ap.modes = Modes::ALL;
+        ap.targets.heading_rad = 0.5;
+        ap.targets.alt_msl_m = 100.0;
+        ap.targets.tas_mps = 90.0;
+        for _ in 0..100 {
+            ap.update(&m, &Controls::default(), 0.01);
+        }
+        assert!(ap.theta_int != 0.0 && ap.phi_int != 0.0 && ap.speed_int != 0.0);
+        ap.release(Modes {
+            altitude: true,
+            vertical_speed: true,
+            ..Modes::default()
+        });
+        assert_eq!(
+            ap.modes,
+            Modes {
+                heading: true,
+                airspeed: true,
+                ..Modes::default()
+            }
+        );
+        assert_eq!((ap.theta_int, ap.vs_int), (0.0, 0.0));
+        assert!(ap.phi_int != 0.0 && ap.speed_int != 0.0);
+        // The released axis is the pilot's: the elevator is what `manual` says.
+        let manual = Controls {
+            elevator_rad: -0.2,
+            ..Controls::default()
+        };
+        assert_eq!(ap.update(&m, &manual, 0.01).elevator_rad, -0.2);
+        ap.release(Modes::ALL);
+        assert!(!ap.modes.any());
+        assert_eq!((ap.phi_int, ap.beta_int, ap.speed_int), (0.0, 0.0, 0.0));
     }
 
     /// One update from level flight at the target altitude, throttle at full and

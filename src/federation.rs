@@ -53,6 +53,7 @@
 
 pub mod atmosphere;
 pub mod dead_reckoning;
+pub mod keyless;
 pub mod mapping;
 pub mod qos;
 pub mod ros_msgs;

@@ -101,6 +101,11 @@ struct ExerciseArgs {
     /// Print summary.json to stdout instead of the text summary.
     #[arg(long)]
     json: bool,
+    /// Real time: the aircraft also publish and obey the keyless /fom_keyless/* mirrors
+    /// for ROS 2 Humble nodes (as `ros2_keyless = true` in the launch config's
+    /// [federation], which is what --spawn's federates read).
+    #[arg(long, conflicts_with_all = ["fast", "spawn"])]
+    ros2_keyless: bool,
 }
 
 #[derive(Args)]
@@ -425,9 +430,14 @@ struct AircraftArgs {
     #[arg(long)]
     autopilot: bool,
     /// How long the last pilot input stays in force without a new one, s; after that the
-    /// autopilot holds heading, altitude and airspeed.
+    /// stick and pedals are released to neutral (the autopilot is not engaged by it).
     #[arg(long, default_value_t = 2.0)]
     input_hold_s: f64,
+    /// Also publish keyless mirrors /fom_keyless/aircraft and /fom_keyless/flight_data and
+    /// obey /fom_keyless/pilot_input and /fom_keyless/autopilot: for ROS 2 Humble nodes,
+    /// which register the aerofed_msgs types without their keys.
+    #[arg(long)]
+    ros2_keyless: bool,
     /// Stop after this many seconds (default: run until stopped).
     #[arg(long)]
     duration: Option<f64>,
@@ -571,6 +581,7 @@ fn exercise_cmd(a: ExerciseArgs) -> Result<ExitCode> {
     options.progress = pacing == Pacing::Fast && std::io::stderr().is_terminal();
     options.spawned = a.spawn;
     options.two_cores = !a.one_core;
+    options.ros2_keyless = a.ros2_keyless;
     let shutdown = shutdown_flag()?;
     let supervisor = if a.spawn {
         let domain = match a.domain.or(spec.federation.domain) {
@@ -1101,6 +1112,9 @@ fn federate_exercise_aircraft(a: ExerciseAircraftArgs) -> Result<ExitCode> {
         map_origin: Some(spec.federation.origin),
     })?;
     node.add_entity(entity)?;
+    if spec.federation.ros2_keyless {
+        node.enable_ros2_keyless()?;
+    }
     tracing::info!(entity = %id, domain, "exercise aircraft {} running at {rate_hz} Hz", a.aircraft);
     let shutdown = shutdown_flag()?;
     let max_frames = a
@@ -1214,6 +1228,9 @@ fn federate_aircraft(a: AircraftArgs) -> Result<ExitCode> {
         map_origin: Some(init.position),
     })?;
     node.add_entity(entity)?;
+    if a.ros2_keyless {
+        node.enable_ros2_keyless()?;
+    }
     tracing::info!(entity = %entity_id, domain, "aircraft federate running at {} Hz", a.rate_hz);
     let shutdown = shutdown_flag()?;
     let max_frames = a

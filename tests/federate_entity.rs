@@ -1,9 +1,10 @@
 //! One federated aircraft without DDS (`AircraftEntity`, driven frame by frame as the
-//! federate and the exercise runner drive it): the pilot-input hold and what happens
-//! when the controller falls silent, the atmosphere federate's turbulence severity and
-//! its 2 s freshness, and the DIS dead-reckoning publishing rule of object-model.md
-//! (1 m / 3° thresholds, 5 s heartbeat) on a real flight. The aircraft is the P68B (its
-//! tables are in the repository, so nothing outside it is needed).
+//! federate and the exercise runner drive it): the pilot-input hold, what happens when
+//! the controller falls silent and how a pilot input takes over from the autopilot, the
+//! atmosphere federate's turbulence severity and its 2 s freshness, and the DIS
+//! dead-reckoning publishing rule of object-model.md (1 m / 3° thresholds, 5 s
+//! heartbeat) on a real flight. The aircraft is the P68B (its tables are in the
+//! repository, so nothing outside it is needed).
 
 use aerofed::autopilot::Modes;
 use aerofed::earth::Geodetic;
@@ -22,6 +23,10 @@ const ALT_M: f64 = 1500.0;
 const TAS: f64 = 80.0;
 
 fn p68b(config: EntityConfig) -> AircraftEntity {
+    p68b_with(config, false)
+}
+
+fn p68b_with(config: EntityConfig, autopilot: bool) -> AircraftEntity {
     let path =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tables/p68b/aircraft.toml");
     let model =
@@ -36,7 +41,7 @@ fn p68b(config: EntityConfig) -> AircraftEntity {
         position: Geodetic::from_deg(36.0, -75.0, ALT_M),
         heading_rad: 0.0,
         tas_mps: TAS,
-        autopilot: false,
+        autopilot,
     };
     AircraftEntity::new(identity, model, &init, config, Default::default())
         .unwrap_or_else(|e| panic!("{e}"))
@@ -66,19 +71,20 @@ fn standard_sample(severity: u8) -> AtmosphereSample {
 }
 
 #[test]
-fn silent_controller_hands_over_to_the_autopilot_after_the_hold() {
+fn silent_controller_lets_go_of_the_stick_and_no_autopilot_engages() {
     const HOLD_S: f64 = 2.0;
     let mut e = p68b(EntityConfig {
         input_hold_s: HOLD_S,
         ..Default::default()
     });
-    let trim_throttle = e.sim.controls.throttle[0] as f32;
+    let trim = e.sim.controls;
+    let trim_throttle = trim.throttle[0] as f32;
     let mut now = 1_000_000_000_000i64;
-    // A right-roll input, sent once: it stays in force for the hold time.
-    e.pilot_input(&pilot(0.4, 0.0, trim_throttle), now);
+    // A right-roll input with some aft stick, sent once: it stays in force for the hold.
+    e.pilot_input(&pilot(0.4, 0.1, trim_throttle), now);
     let mut timed_out = None;
     let mut timeouts = 0;
-    for frame in 1..=(20 * 60) {
+    for frame in 1..=(6 * 60) {
         now += FRAME_NS;
         let ev = e.advance(FRAME_S, now).unwrap();
         let t = frame as f64 * FRAME_S;
@@ -86,12 +92,7 @@ fn silent_controller_hands_over_to_the_autopilot_after_the_hold() {
             timeouts += 1;
             timed_out.get_or_insert((t, e.evaluation().euler_ned_to_body().phi_rad));
         }
-        if t < HOLD_S - 1e-9 {
-            assert!(
-                !e.autopilot.modes.any(),
-                "autopilot engaged during the hold"
-            );
-        }
+        assert!(!e.autopilot.modes.any(), "autopilot engaged at {t} s");
     }
     let (t, phi_at_timeout) = timed_out.expect("the input never timed out");
     assert!(
@@ -99,44 +100,158 @@ fn silent_controller_hands_over_to_the_autopilot_after_the_hold() {
         "timed out after {t} s, hold {HOLD_S} s"
     );
     assert_eq!(timeouts, 1, "the timeout is an event, not a state");
-    assert_eq!(e.autopilot.modes, Modes::ALL);
     // The input was in force until then: the aircraft had rolled right.
     assert!(
         phi_at_timeout > 10f64.to_radians(),
         "bank {}° when the hold ran out: the input was not in force",
         phi_at_timeout.to_degrees()
     );
-    // The autopilot then rolled out and held the heading, altitude and airspeed it
-    // took over at (18 s later).
-    let ap = e.autopilot.targets;
-    let ev = e.evaluation();
-    let eu = ev.euler_ned_to_body();
+    // Then the stick and pedals are at neutral (the trimmed surfaces), the throttle
+    // where the pilot left it, and no autopilot: the aircraft flies on hands-off.
+    let c = e.sim.controls;
     assert!(
-        (ev.pos.alt_m - ap.alt_msl_m).abs() < 15.0,
-        "altitude {} m vs held {} m",
-        ev.pos.alt_m,
-        ap.alt_msl_m
+        (c.elevator_rad - trim.elevator_rad).abs() < 1e-9,
+        "elevator {c:?}"
     );
-    assert!((ev.tas_mps - ap.tas_mps).abs() < 3.0, "tas {}", ev.tas_mps);
     assert!(
-        eu.phi_rad.abs() < 5f64.to_radians(),
-        "bank {}° 18 s after the autopilot took over",
-        eu.phi_rad.to_degrees()
+        (c.aileron_rad - trim.aileron_rad).abs() < 1e-9,
+        "aileron {c:?}"
     );
-    let dpsi = aerofed::math::wrap_pi(eu.psi_rad - ap.heading_rad);
+    assert!(
+        (c.rudder_rad - trim.rudder_rad).abs() < 1e-9,
+        "rudder {c:?}"
+    );
+    assert!((c.throttle[0] - f64::from(trim_throttle)).abs() < 1e-6);
+    assert!(!e.autopilot.modes.any());
+    // A pilot input long after the hold is obeyed at once.
+    now += 10 * 1_000_000_000;
+    e.pilot_input(&pilot(-0.5, 0.0, trim_throttle), now);
+    now += FRAME_NS;
+    e.advance(FRAME_S, now).unwrap();
+    now += FRAME_NS;
+    e.advance(FRAME_S, now).unwrap();
+    assert!(
+        e.sim.controls.aileron_rad > trim.aileron_rad + 1f64.to_radians(),
+        "left stick after a pause: aileron {} (trim {})",
+        e.sim.controls.aileron_rad,
+        trim.aileron_rad
+    );
+}
+
+/// The autopilot engaged at start (holding heading, altitude, airspeed), an input after
+/// any pause: aft stick takes over pitch at once (altitude hold released, heading and
+/// airspeed kept), roll stick then takes over the heading, a throttle move the airspeed.
+#[test]
+fn pilot_input_takes_over_the_modes_it_conflicts_with() {
+    let mut e = p68b_with(
+        EntityConfig {
+            input_hold_s: 0.5,
+            ..Default::default()
+        },
+        true,
+    );
+    assert_eq!(e.autopilot.modes, Modes::ALL);
+    let trim = e.sim.controls;
+    let mut now = 1_000_000_000_000i64;
+    // 5 s with the autopilot flying, no input at all (longer than any hold).
+    for _ in 0..300 {
+        now += FRAME_NS;
+        e.advance(FRAME_S, now).unwrap();
+    }
+    let throttle_now = e.sim.controls.throttle[0] as f32;
+    let taken = e.pilot_input(&pilot(0.0, 0.5, throttle_now), now);
+    assert_eq!(
+        taken,
+        Modes {
+            altitude: true,
+            ..Modes::default()
+        }
+    );
+    assert_eq!(
+        e.autopilot.modes,
+        Modes {
+            heading: true,
+            airspeed: true,
+            ..Modes::default()
+        }
+    );
+    let el0 = e.sim.controls.elevator_rad;
+    // Within two frames the elevator is well on its way to half aft stick.
+    for _ in 0..2 {
+        now += FRAME_NS;
+        e.advance(FRAME_S, now).unwrap();
+    }
+    // Within two frames the elevator runs towards half aft stick at its actuator rate.
+    let lim = e.sim.model.controls.elevator;
+    let commanded = trim.elevator_rad - 0.5 * 0.5 * (lim.max - lim.min);
+    let reachable = lim
+        .rate_per_s
+        .map_or(f64::INFINITY, |r| r * 2.0 * FRAME_S)
+        .min(el0 - commanded);
+    let el = e.sim.controls.elevator_rad;
     eprintln!(
-        "after the hold: bank {:.2}°, heading error {:.2}°, altitude error {:.2} m, tas error {:.2} m/s",
-        eu.phi_rad.to_degrees(),
-        dpsi.to_degrees(),
-        ev.pos.alt_m - ap.alt_msl_m,
-        ev.tas_mps - ap.tas_mps
+        "two frames after the input: elevator moved {:.2}° towards the command ({:.2}° reachable)",
+        (el0 - el).to_degrees(),
+        reachable.to_degrees()
     );
     assert!(
-        dpsi.abs() < 5f64.to_radians(),
-        "heading {}° vs held {}°",
-        eu.psi_rad.to_degrees(),
-        ap.heading_rad.to_degrees()
+        el0 - el >= 0.9 * reachable && reachable > 0.5f64.to_radians(),
+        "elevator {el} after two frames (was {el0}, commanded {commanded})"
     );
+    // The same input again (a controller re-sending at its rate): nothing else taken.
+    assert_eq!(
+        e.pilot_input(&pilot(0.0, 0.5, throttle_now), now),
+        Modes::default()
+    );
+    // Roll: heading hold goes; airspeed stays.
+    let taken = e.pilot_input(&pilot(0.3, 0.5, throttle_now), now);
+    assert!(taken.heading && !taken.airspeed);
+    // Throttle moved: airspeed hold goes.
+    let taken = e.pilot_input(&pilot(0.3, 0.5, throttle_now + 0.2), now);
+    assert!(taken.airspeed);
+    assert!(!e.autopilot.modes.any());
+}
+
+/// What the exercise scripts do: a held input (re-sent every 0.1 s) is in force when an
+/// autopilot command engages the loops; re-sending it, or centring the stick, takes
+/// nothing over (the engine-failure drill's rotate / initial-climb / flaps-up).
+#[test]
+fn held_inputs_and_a_released_stick_take_nothing_over() {
+    let mut e = p68b(EntityConfig {
+        input_hold_s: 2.0,
+        ..Default::default()
+    });
+    let mut now = 1_000_000_000_000i64;
+    let rotate = pilot(0.0, 0.35, 1.0);
+    e.pilot_input(&rotate, now);
+    let mut cmd = aerofed::federation::wire::AutopilotCommand {
+        target: ID,
+        heading_engaged: true,
+        heading_true_rad: 0.0,
+        airspeed_engaged: true,
+        airspeed_mps: TAS as f32,
+        vertical_speed_engaged: true,
+        vertical_speed_mps: 5.0,
+        ..Default::default()
+    };
+    e.autopilot_command(&cmd);
+    let engaged = e.autopilot.modes;
+    for frame in 0..120 {
+        if frame % 6 == 0 {
+            assert_eq!(e.pilot_input(&rotate, now), Modes::default());
+        }
+        now += FRAME_NS;
+        e.advance(FRAME_S, now).unwrap();
+    }
+    // Stick centred (flaps up): released, not moved into a deflection.
+    assert_eq!(e.pilot_input(&pilot(0.0, 0.0, 1.0), now), Modes::default());
+    assert_eq!(e.autopilot.modes, engaged);
+    // Re-engaging after a takeover starts the loop afresh.
+    e.pilot_input(&pilot(0.0, -0.3, 1.0), now);
+    assert!(!e.autopilot.modes.vertical_speed);
+    cmd.sequence_number += 1;
+    e.autopilot_command(&cmd);
+    assert!(e.autopilot.modes.vertical_speed);
 }
 
 #[test]

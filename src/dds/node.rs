@@ -152,7 +152,15 @@ impl Federation {
         kind: TopicKind,
         expected_instances: usize,
     ) -> Result<Topic, EndpointError> {
-        let name = T::dds_topic_name();
+        self.topic_named::<T>(T::dds_topic_name(), kind, expected_instances)
+    }
+
+    fn topic_named<T: FomTopic>(
+        &self,
+        name: String,
+        kind: TopicKind,
+        expected_instances: usize,
+    ) -> Result<Topic, EndpointError> {
         let mut topics = self
             .topics
             .lock()
@@ -272,6 +280,59 @@ impl Federation {
         Ok(Reader {
             stream: reader.async_sample_stream(),
             topic: T::dds_topic_name(),
+        })
+    }
+
+    // ---- keyless mirrors of keyed topics (ROS 2 Humble peers), see
+    // crate::federation::keyless.
+
+    /// A keyless (NoKey) writer of `T`, keyed or not, on the keyless mirror topic of
+    /// `T` ([`crate::federation::keyless::mirror_of`]: `/fom/aircraft` ->
+    /// `/fom_keyless/aircraft`), with `T`'s QoS. For peers that register the type
+    /// without its key (ROS 2 Humble ignores `@key`): DDS matches no keyless endpoint
+    /// with a keyed one, and one topic name cannot have both kinds.
+    pub fn keyless_mirror_writer<T: FomTopic>(
+        &self,
+        expected_instances: usize,
+    ) -> Result<Writer<T>, EndpointError> {
+        let name = crate::federation::wire::dds_topic_name(&crate::federation::keyless::mirror_of(
+            T::TOPIC,
+        ));
+        let topic = self.topic_named::<T>(name.clone(), TopicKind::NoKey, expected_instances)?;
+        let qos = writer_qos(&T::CLASS.qos(expected_instances));
+        let inner = self
+            .publisher
+            .create_datawriter_no_key_cdr::<T>(&topic, Some(qos))
+            .map_err(|source| EndpointError::Dds {
+                what: "writer",
+                topic: name.clone(),
+                source,
+            })?;
+        Ok(Writer { inner, topic: name })
+    }
+
+    /// A keyless (NoKey) reader of `T` on its keyless mirror topic (see
+    /// [`Self::keyless_mirror_writer`]).
+    pub fn keyless_mirror_reader<T: FomTopic>(
+        &self,
+        expected_instances: usize,
+    ) -> Result<Reader<T>, EndpointError> {
+        let name = crate::federation::wire::dds_topic_name(&crate::federation::keyless::mirror_of(
+            T::TOPIC,
+        ));
+        let topic = self.topic_named::<T>(name.clone(), TopicKind::NoKey, expected_instances)?;
+        let qos = reader_qos(&T::CLASS.qos(expected_instances));
+        let reader = self
+            .subscriber
+            .create_datareader_no_key_cdr::<T>(&topic, Some(qos))
+            .map_err(|source| EndpointError::Dds {
+                what: "reader",
+                topic: name.clone(),
+                source,
+            })?;
+        Ok(Reader {
+            stream: reader.async_sample_stream(),
+            topic: name,
         })
     }
 

@@ -25,6 +25,9 @@
 //!                                         # (absent: the wall clock at start)
 //! origin = { lat = { value = 47.26, unit = "deg" }, lon = { value = 11.35, unit = "deg" },
 //!            alt = { value = 581, unit = "m" } }   # exercise origin (the map frame of ROS mirrors)
+//! ros2_keyless = false                    # true: the aircraft also publish and obey the keyless
+//!                                         # /fom_keyless/* mirrors for ROS 2 Humble nodes
+//!                                         # (crate::federation::keyless; absent: false)
 //!
 //! [atmosphere]                            # the atmosphere federate's config, inline
 //! # ... every field of launch-configs/atmosphere-example.toml ...
@@ -222,6 +225,9 @@ pub struct FederationSpec {
     pub start_time_unix_ns: Option<i64>,
     /// Exercise origin (the ROS `map` frame, the atmosphere's global sample by default).
     pub origin: Geodetic,
+    /// `ros2_keyless = true`: the aircraft federates also publish and obey the keyless
+    /// `/fom_keyless/*` mirrors for ROS 2 Humble nodes ([`crate::federation::keyless`]).
+    pub ros2_keyless: bool,
 }
 
 /// Where the atmosphere configuration came from.
@@ -627,6 +633,7 @@ struct RawFederation {
     duration: Option<Spanned<Quantity>>,
     start_time: Option<Spanned<toml::value::Datetime>>,
     origin: Spanned<RawPosition>,
+    ros2_keyless: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -1154,6 +1161,7 @@ impl Parser<'_> {
             duration_s,
             start_time_unix_ns,
             origin,
+            ros2_keyless: r.ros2_keyless.unwrap_or(false),
         })
     }
 

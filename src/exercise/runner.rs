@@ -107,6 +107,9 @@ pub struct RunOptions {
     /// Fast: a helper thread on a second core advances aircraft beside the frame loop
     /// ([`super::split`]). The results are the same either way.
     pub two_cores: bool,
+    /// Real time: also publish and obey the keyless `/fom_keyless/*` mirrors (ROS 2
+    /// Humble nodes); on when this or the launch config's `federation.ros2_keyless` is.
+    pub ros2_keyless: bool,
 }
 
 impl RunOptions {
@@ -124,6 +127,7 @@ impl RunOptions {
             progress: false,
             spawned: false,
             two_cores: true,
+            ros2_keyless: false,
         }
     }
 }
@@ -600,7 +604,7 @@ pub fn make_entity(
     let config = EntityConfig {
         dt_s: physics_dt_s,
         // The script sends held inputs every 0.1 s; an external controller that falls
-        // silent hands over to the autopilot after 2 s.
+        // silent lets go of the stick and pedals after 2 s (no autopilot engages).
         input_hold_s: 2.0,
         ..EntityConfig::default()
     };
@@ -701,6 +705,9 @@ impl Exercise {
                 })?;
                 for e in entities {
                     node.add_entity(e)?;
+                }
+                if options.ros2_keyless || spec.federation.ros2_keyless {
+                    node.enable_ros2_keyless()?;
                 }
                 let fed = node.federation();
                 let map = |e: crate::dds::EndpointError| AircraftFederateError::from(e);

@@ -19,7 +19,9 @@
 //!    with no observation (not yet added, removed) satisfies no condition.
 //! 3. **Pilot inputs** being held are re-sent every
 //!    [`ScriptSettings::pilot_input_period_s`] (0.1 s; the aircraft keeps an input for
-//!    2 s only, then its autopilot takes over) until their `duration` has passed.
+//!    2 s only, then lets go of the stick and pedals) until their `duration` has passed.
+//!    Re-sending a held input takes no autopilot loop over: only moving an inceptor does
+//!    ([`crate::federate::entity::overridden_modes`]).
 //!
 //! The actions of one tick come out in that order, so the runner applies them in the
 //! order given (an event's autopilot command after the guidance's).

@@ -125,6 +125,14 @@ pub struct NodeCounters {
     pub entities_removed: u64,
 }
 
+/// The keyless mirror endpoints of `--ros2-keyless` ([`crate::federation::keyless`]).
+struct KeylessEndpoints {
+    aircraft_w: Writer<Aircraft>,
+    flight_w: Writer<FlightData>,
+    pilot_r: Reader<PilotInput>,
+    ap_r: Reader<AutopilotCommand>,
+}
+
 struct Mirror {
     odom: ros2_client::Publisher<nav_msgs::Odometry>,
     fix: ros2_client::Publisher<sensor_msgs::NavSatFix>,
@@ -142,6 +150,7 @@ pub struct FederateNode {
     resume_r: Reader<StartResume>,
     remove_r: Reader<RemoveEntity>,
     tf_w: Option<ros2_client::Publisher<tf2_msgs::TFMessage>>,
+    keyless: Option<KeylessEndpoints>,
     mirrors: Vec<Option<Mirror>>,
     map: Option<MapFrame>,
     /// The entities.
@@ -186,6 +195,7 @@ impl FederateNode {
             resume_r,
             remove_r,
             tf_w,
+            keyless: None,
             mirrors: Vec::new(),
             map: options
                 .map_origin
@@ -196,6 +206,29 @@ impl FederateNode {
             options,
             counters: NodeCounters::default(),
         })
+    }
+
+    /// Also publishes `/fom_keyless/aircraft` and `/fom_keyless/flight_data` (each
+    /// sample of the keyed topics again, on a keyless topic) and obeys
+    /// `/fom_keyless/pilot_input` and `/fom_keyless/autopilot`: the federation for ROS 2
+    /// Humble nodes, which register the types without their keys
+    /// ([`crate::federation::keyless`]). Idempotent.
+    pub fn enable_ros2_keyless(&mut self) -> Result<(), AircraftFederateError> {
+        if self.keyless.is_some() {
+            return Ok(());
+        }
+        let n = self.options.expected_entities.max(1);
+        self.keyless = Some(KeylessEndpoints {
+            aircraft_w: self.fed.keyless_mirror_writer::<Aircraft>(n)?,
+            flight_w: self.fed.keyless_mirror_writer::<FlightData>(n)?,
+            pilot_r: self.fed.keyless_mirror_reader::<PilotInput>(n)?,
+            ap_r: self.fed.keyless_mirror_reader::<AutopilotCommand>(n)?,
+        });
+        info!(
+            "keyless mirrors on {}/*",
+            crate::federation::keyless::KEYLESS_NAMESPACE
+        );
+        Ok(())
     }
 
     /// The DDS federation (participant) of this node.
@@ -295,12 +328,44 @@ impl FederateNode {
         let foreign = |m: &crate::dds::SampleMeta| m.writer.prefix != own;
         let drops = &mut self.drops;
         let before = drops.total();
+        // Pilot inputs and autopilot commands from the keyed topics, then from the
+        // keyless mirrors (`--ros2-keyless`), each in arrival order.
+        let mut pilots = Vec::new();
+        let mut commands = Vec::new();
         while let Ok(Some(r)) = self.pilot_r.try_recv() {
             if let Received::Sample { value, meta, .. } = r
                 && foreign(&meta)
                 && let Some(v) = accept(value, drops, now_ns)
             {
-                let p = v.into_inner();
+                pilots.push(v.into_inner());
+            }
+        }
+        while let Ok(Some(r)) = self.ap_r.try_recv() {
+            if let Received::Sample { value, meta, .. } = r
+                && foreign(&meta)
+                && let Some(v) = accept(value, drops, now_ns)
+            {
+                commands.push(v.into_inner());
+            }
+        }
+        if let Some(k) = &mut self.keyless {
+            while let Ok(Some((value, meta))) = k.pilot_r.try_recv() {
+                if foreign(&meta)
+                    && let Some(v) = accept(value, drops, now_ns)
+                {
+                    pilots.push(v.into_inner());
+                }
+            }
+            while let Ok(Some((value, meta))) = k.ap_r.try_recv() {
+                if foreign(&meta)
+                    && let Some(v) = accept(value, drops, now_ns)
+                {
+                    commands.push(v.into_inner());
+                }
+            }
+        }
+        for p in pilots {
+            {
                 for e in self
                     .entities
                     .iter_mut()
@@ -311,12 +376,8 @@ impl FederateNode {
                 }
             }
         }
-        while let Ok(Some(r)) = self.ap_r.try_recv() {
-            if let Received::Sample { value, meta, .. } = r
-                && foreign(&meta)
-                && let Some(v) = accept(value, drops, now_ns)
+        for c in commands {
             {
-                let c = v.into_inner();
                 for e in self
                     .entities
                     .iter_mut()
@@ -461,6 +522,11 @@ impl FederateNode {
         for (i, e) in self.entities.iter_mut().enumerate() {
             let record = e.aircraft(now_ns);
             if e.should_publish(&record, now_ns).is_some() {
+                if let Some(k) = &self.keyless
+                    && let Err(err) = k.aircraft_w.publish(record.clone())
+                {
+                    note_error(&mut self.counters, "keyless aircraft", &err);
+                }
                 match self.aircraft_w.publish(record.clone()) {
                     Ok(()) => {
                         e.mark_published(record, now_ns);
@@ -470,7 +536,13 @@ impl FederateNode {
                 }
             }
             if fd_now {
-                match self.flight_w.publish(e.flight_data(now_ns)) {
+                let fd = e.flight_data(now_ns);
+                if let Some(k) = &self.keyless
+                    && let Err(err) = k.flight_w.publish(fd.clone())
+                {
+                    note_error(&mut self.counters, "keyless flight_data", &err);
+                }
+                match self.flight_w.publish(fd) {
                     Ok(()) => self.counters.flight_data_published += 1,
                     Err(err) => note_error(&mut self.counters, "flight_data", &err),
                 }

@@ -3,14 +3,28 @@
 //! many of these from one frame loop; everything here is deterministic given the frame
 //! times passed in (no clock, no I/O).
 //!
-//! # Inputs and their hold
-//! A [`PilotInput`] sets the stick, pedals, throttles, flaps and trim. It stays in force
-//! for [`EntityConfig::input_hold_s`] after the last sample; when the controller falls
-//! silent longer than that, the aircraft engages its autopilot on the current heading,
-//! altitude and airspeed (and logs it once) rather than flying on with stale inputs. An
-//! [`AutopilotCommand`] engages or releases each loop; an engaged loop overrides the
-//! pilot input of its axis.
+//! # Inputs, their hold, and control takeover
+//! A [`PilotInput`] sets the stick, pedals, throttles, flaps and trim, and the aircraft
+//! obeys it at once. It stays in force for [`EntityConfig::input_hold_s`] after the last
+//! sample; when the controller falls silent longer than that, the stick and pedals are
+//! released to neutral (the trimmed elevator, aileron and rudder: a trimmed aircraft
+//! flies on hands-off) while the levers (throttles, flaps, gear, brakes, pitch trim) stay
+//! where they were; this is logged once. The timer never engages the autopilot: the
+//! autopilot engages only by an [`AutopilotCommand`] or at start
+//! ([`InitialFlight::autopilot`], a launch config's `autopilot`).
 //!
+//! An engaged loop flies its axis, and a pilot input **takes over** the loops it
+//! conflicts with, as control-wheel steering and an autothrottle disconnect do
+//! ([`overridden_modes`]): moving the stick in pitch disengages altitude and
+//! vertical-speed hold, moving it in roll or moving the pedals disengages heading hold,
+//! moving a throttle disengages airspeed hold. "Moving" is a change of more than
+//! [`TAKEOVER_DEADBAND`] from the inceptor's position before the sample (the previous
+//! input while it is in force; else stick and pedals neutral and the throttles where
+//! they are), and for the stick and pedals a deflection of more than the dead band from
+//! neutral: a controller re-sending the same positions at its rate, or letting go of the
+//! stick, takes nothing over. The takeover acts on the same frame, whatever the hold
+//! timer says; the released axes then follow the input.
+
 //! # Atmosphere
 //! An [`AtmosphereSample`] addressed to the entity (or to all entities) replaces the
 //! built-in US 1976 atmosphere and calm air while it is fresher than
@@ -38,6 +52,68 @@ use crate::federation::wire::{
 use crate::sim::{AirKinematics, Evaluation, SimConfig, Simulation, StepError};
 use crate::trim::{TrimError, TrimTarget, trim};
 use nalgebra::Vector3;
+
+/// How far (normalised units) an inceptor must move, and the stick or pedals be
+/// deflected from neutral, for a pilot input to take over the autopilot loops of its
+/// axis ([`overridden_modes`]).
+pub const TAKEOVER_DEADBAND: f32 = 0.05;
+
+/// The inceptor positions a pilot input is compared with to decide a takeover
+/// (normalised as on `/fom/pilot_input`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InceptorPositions {
+    /// Stick roll, [-1, 1].
+    pub stick_roll: f32,
+    /// Stick pitch, [-1, 1].
+    pub stick_pitch: f32,
+    /// Pedals, [-1, 1].
+    pub pedals: f32,
+    /// Throttle per engine, [0, 1].
+    pub throttle: [f32; MAX_ENGINES],
+}
+
+impl InceptorPositions {
+    /// The positions of a pilot input.
+    pub fn of(p: &PilotInput) -> Self {
+        Self {
+            stick_roll: p.stick_roll_norm,
+            stick_pitch: p.stick_pitch_norm,
+            pedals: p.pedals_norm,
+            throttle: p.throttle_norm,
+        }
+    }
+}
+
+/// The autopilot loops of `engaged` that pilot input `p` takes over, given the inceptor
+/// positions `before` it and the number of engines in use (see the module docs): stick
+/// pitch → altitude and vertical-speed hold, stick roll or pedals → heading hold, any
+/// used engine's throttle → airspeed hold. Pure; the entity applies it with
+/// [`Autopilot::release`].
+pub fn overridden_modes(
+    engaged: Modes,
+    before: &InceptorPositions,
+    p: &PilotInput,
+    engines: usize,
+) -> Modes {
+    let db = TAKEOVER_DEADBAND;
+    // A stick axis takes over when it is out of neutral and was moved there.
+    let stick = |now: f32, was: f32| now.abs() > db && (now - was).abs() > db;
+    let pitch = stick(p.stick_pitch_norm, before.stick_pitch);
+    let lateral =
+        stick(p.stick_roll_norm, before.stick_roll) || stick(p.pedals_norm, before.pedals);
+    let throttle = p
+        .throttle_norm
+        .iter()
+        .zip(&before.throttle)
+        .take(engines.min(MAX_ENGINES))
+        .any(|(now, was)| (now - was).abs() > db);
+    engaged.and(&Modes {
+        heading: lateral,
+        altitude: pitch,
+        vertical_speed: pitch,
+        airspeed: throttle,
+    })
+}
 
 /// How an entity is flown.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,7 +166,8 @@ pub struct FrameRecords {
 /// What changed in an entity during a frame that the federation should hear about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FrameEvents {
-    /// The controller fell silent and the autopilot took over.
+    /// The controller fell silent for the hold: the stick and pedals were released to
+    /// neutral (the autopilot is not engaged by this).
     pub input_timed_out: bool,
     /// The atmosphere source changed (external <-> built-in).
     pub atmosphere_source_changed: bool,
@@ -323,8 +400,43 @@ impl AircraftEntity {
         Ok(self.records(now_ns, row))
     }
 
-    /// A pilot input for this entity arrived at frame time `now_ns`.
-    pub fn pilot_input(&mut self, p: &PilotInput, now_ns: i64) {
+    /// The inceptor positions a new pilot input at frame time `now_ns` is compared with
+    /// ([`overridden_modes`]): those of the input in force, else stick and pedals neutral
+    /// and the throttles where they are now.
+    fn inceptors_before(&self, now_ns: i64) -> InceptorPositions {
+        match &self.pilot {
+            Some((p, t)) if (now_ns - t) as f64 * 1e-9 <= self.config.input_hold_s => {
+                InceptorPositions::of(p)
+            }
+            _ => InceptorPositions {
+                throttle: std::array::from_fn(|i| self.sim.controls.throttle[i] as f32),
+                ..InceptorPositions::default()
+            },
+        }
+    }
+
+    /// A pilot input for this entity arrived at frame time `now_ns`: it takes over the
+    /// autopilot loops it conflicts with (module docs) and is in force from this frame.
+    /// Returns the loops it took over.
+    pub fn pilot_input(&mut self, p: &PilotInput, now_ns: i64) -> Modes {
+        let engines = self.sim.model.propulsion.engine_count().min(MAX_ENGINES);
+        let taken = overridden_modes(
+            self.autopilot.modes,
+            &self.inceptors_before(now_ns),
+            p,
+            engines,
+        );
+        if taken.any() {
+            self.autopilot.release(taken);
+            tracing::info!(
+                entity = %self.identity.marking.as_str(),
+                heading = taken.heading,
+                altitude = taken.altitude,
+                vertical_speed = taken.vertical_speed,
+                airspeed = taken.airspeed,
+                "pilot input takes over from the autopilot"
+            );
+        }
         let lim = &self.sim.model.controls;
         let trim = &self.autopilot.trim;
         let half = |l: &crate::aircraft::Limit| 0.5 * (l.max - l.min);
@@ -347,6 +459,7 @@ impl AircraftEntity {
         c.steering = f64::from(p.pedals_norm);
         self.manual = c;
         self.pilot = Some((p.clone(), now_ns));
+        taken
     }
 
     /// An autopilot command for this entity.
@@ -481,25 +594,22 @@ impl AircraftEntity {
             self.sim.set_turbulence(severity, seed);
             tracing::info!(entity = %self.identity.marking.as_str(), ?severity, "turbulence");
         }
-        // Input hold.
+        // Input hold: a silent controller lets go of the stick and pedals.
         if let Some((_, t)) = &self.pilot
             && (now_ns - t) as f64 * 1e-9 > self.config.input_hold_s
         {
             self.pilot = None;
             ev.input_timed_out = true;
-            if !self.autopilot.modes.any() {
-                let m = measurements(&self.sim, &self.sim.kinematics());
-                self.autopilot.targets.heading_rad = m.psi_rad;
-                self.autopilot.targets.alt_msl_m = m.alt_msl_m;
-                self.autopilot.targets.tas_mps = m.tas_mps;
-                self.autopilot.modes = Modes::ALL;
-                self.autopilot.reset();
-                tracing::warn!(
-                    entity = %self.identity.marking.as_str(),
-                    "no pilot input for {} s: autopilot holds heading, altitude and airspeed",
-                    self.config.input_hold_s
-                );
-            }
+            let trim = &self.autopilot.trim;
+            self.manual.elevator_rad = trim.elevator_rad;
+            self.manual.aileron_rad = trim.aileron_rad;
+            self.manual.rudder_rad = trim.rudder_rad;
+            self.manual.steering = 0.0;
+            tracing::info!(
+                entity = %self.identity.marking.as_str(),
+                "no pilot input for {} s: stick and pedals released to neutral",
+                self.config.input_hold_s
+            );
         }
         if self.appearance.is_frozen {
             return Ok(ev);
