@@ -269,6 +269,19 @@ async fn check_streams(ev: &mut Events, keyed: bool) -> Value {
         aircraft.len(),
         flight.len()
     );
+    // Discovery and first sample, s on the peer's clock since it started.
+    let peer_t = |event: &str, status: Option<&str>| {
+        ev.all
+            .iter()
+            .map(|(_, v)| v)
+            .find(|v| v["event"] == event && status.is_none_or(|s| v["status"] == s))
+            .and_then(|v| v["t"].as_f64())
+    };
+    eprintln!(
+        "peer clock: federate's participant discovered at {:?} s, first aircraft sample at {:?} s",
+        peer_t("participant", Some("discovered")),
+        peer_t("aircraft", None)
+    );
     // Rate: simulation times 1/60 s apart, none missing over the last 150 samples.
     let t: Vec<i64> = aircraft
         .iter()
@@ -744,4 +757,58 @@ async fn keyless_fastdds_peer_with_ros2_keyless() {
     assert_eq!(after, 0, "samples after the stop");
     let _ = peer.finish(Duration::from_secs(5));
     let _ = blind.finish(Duration::from_secs(5));
+}
+
+/// `aerofed exercise --ros2-keyless`: the exercise's own aircraft on the keyless mirrors,
+/// read by the keyless peer (domain 54).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn keyless_fastdds_peer_reads_an_exercise() {
+    const DOMAIN: u16 = 54;
+    let Some(bin) = peer_binary("keyless") else {
+        return;
+    };
+    let out = common::scratch("fastdds_keyless_exercise");
+    let child = Command::new(env!("CARGO_BIN_EXE_aerofed"))
+        .arg("exercise")
+        .arg(repo().join("launch-configs/p68b-level-49s.toml"))
+        .args([
+            "--realtime",
+            "--duration",
+            "12",
+            "--no-pictures",
+            "--ros2-keyless",
+        ])
+        .args(["--domain", &DOMAIN.to_string(), "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap_or_else(|e| panic!("spawning the exercise: {e}"));
+    let mut exercise = ChildGuard(Some(child));
+    let (mut peer, rx) = spawn_peer(&bin, DOMAIN, "rt/fom_keyless");
+    let mut ev = Events::new(rx);
+    wait_ready(&mut ev).await;
+    let got = ev.collect("aircraft", 120, Duration::from_secs(20)).await;
+    assert_eq!(
+        got.len(),
+        120,
+        "the keyless peer got {} exercise samples",
+        got.len()
+    );
+    assert!(
+        got.iter().all(|a| a["marking"] == "VICTOR"),
+        "{:?}",
+        got.first()
+    );
+    let fd = ev.collect("flight_data", 10, Duration::from_secs(5)).await;
+    assert_eq!(fd.len(), 10, "no keyless flight data from the exercise");
+    // The level flight: 5000 ft.
+    let alt = f(&fd[0], "alt_msl_m");
+    assert!((alt - 1524.0).abs() < 10.0, "altitude {alt} m");
+    let status = exercise.finish(Duration::from_secs(30));
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "exercise exit: {status:?}"
+    );
+    let _ = peer.finish(Duration::from_secs(5));
 }

@@ -633,7 +633,7 @@ struct RawFederation {
     duration: Option<Spanned<Quantity>>,
     start_time: Option<Spanned<toml::value::Datetime>>,
     origin: Spanned<RawPosition>,
-    ros2_keyless: Option<bool>,
+    ros2_keyless: Option<Spanned<toml::Value>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -1154,6 +1154,19 @@ impl Parser<'_> {
             lon_rad: self.lon(&o.lon, "federation.origin.lon")?,
             alt_m: self.alt(&o.alt, "federation.origin.alt")?,
         };
+        let ros2_keyless = match &r.ros2_keyless {
+            None => false,
+            Some(v) => match v.get_ref() {
+                toml::Value::Boolean(b) => *b,
+                other => {
+                    return Err(self.err(
+                        v,
+                        "federation.ros2_keyless",
+                        format!("must be true or false, not {other}"),
+                    ));
+                }
+            },
+        };
         Ok(FederationSpec {
             name: self.name(&r.name, "federation.name")?,
             domain,
@@ -1161,7 +1174,7 @@ impl Parser<'_> {
             duration_s,
             start_time_unix_ns,
             origin,
-            ros2_keyless: r.ros2_keyless.unwrap_or(false),
+            ros2_keyless,
         })
     }
 
