@@ -14,6 +14,11 @@
 //!    `/fom/flight_data`, and, with the ROS mirror on, `nav_msgs/Odometry`,
 //!    `sensor_msgs/NavSatFix` and `/tf`.
 //!
+//! With [`FederateNode::enable_ros2_keyless`] (`--ros2-keyless`) the same samples also go
+//! out on the keyless `/fom_keyless/aircraft` and `/fom_keyless/flight_data`, and
+//! `/fom_keyless/pilot_input` and `/fom_keyless/autopilot` are read like their keyed
+//! topics ([`crate::federation::keyless`]: ROS 2 Humble nodes).
+//!
 //! [`run`] paces frames with absolute deadlines ([`FrameScheduler`], no drift) on the
 //! calling thread, counts deadline overruns and keeps the step-time and jitter
 //! histograms. Simulation time is the wall-clock time of each frame's release (ns since
