@@ -596,7 +596,12 @@ async fn fastdds_first_then_federate() {
 /// the instance handle *after* reading the inline key hash (Fast DDS 3 only does so when
 /// no key hash came), and our key's payload is 10 bytes (encapsulation + 3 x u16): the
 /// dispose must carry the key hash without the serialized-key payload (no K flag) for Fast
-/// DDS 2.9 to find the instance.
+/// DDS 2.9 to find the instance. Tried locally (not committed) by making
+/// `with_key::DataWriter::dispose` send `DDSData::new_disposed_by_key_hash`: this test
+/// passed (dispose on the right instance after 16 ms, participant gone after 0.22 s) but
+/// Cyclone 11 then saw none of the disposes (`tests/cyclone_interop.rs`
+/// `aircraft_rust_to_cyclone*` failed with 0 of 5): Cyclone needs the serialized key, Fast
+/// DDS 2.9 must not get one of 16 bytes or less.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn fastdds_sees_the_federate_leave() {
     const DOMAIN: u16 = 52;
