@@ -586,12 +586,11 @@ async fn fastdds_first_then_federate() {
 }
 
 /// What the peer saw after the federate's stop: the dispose on the aircraft's own
-/// instance (1 s) and the participant's removal (2 s). Waits on the RustDDS patch (dispose
-/// without key hash, removal messages Fast DDS ignores as "too large key-only data").
+/// instance (1 s) and the participant's removal (2 s). Needs the vendored RustDDS's
+/// patches 0001 (key hash with dispose and removal messages) and 0004 (padded key).
 ///
-/// Measured with the vendored RustDDS of main's b4a3e12 (key hash added beside the
-/// serialized key) wired in locally: the participant's removal is seen 0.22 s after the
-/// stop, but the dispose still lands on `00010000 07000800 09…`. Fast DDS 2.9's
+/// With 0001 alone the participant's removal is seen 0.22 s after the stop, but the
+/// dispose still lands on `00010000 07000800 09…`. Fast DDS 2.9's
 /// `MessageReceiver::proc_Submsg_Data` copies a key-only payload of at most 16 bytes over
 /// the instance handle *after* reading the inline key hash (Fast DDS 3 only does so when
 /// no key hash came), and our key's payload is 10 bytes (encapsulation + 3 x u16): the
@@ -601,7 +600,8 @@ async fn fastdds_first_then_federate() {
 /// passed (dispose on the right instance after 16 ms, participant gone after 0.22 s) but
 /// Cyclone 11 then saw none of the disposes (`tests/cyclone_interop.rs`
 /// `aircraft_rust_to_cyclone*` failed with 0 of 5): Cyclone needs the serialized key, Fast
-/// DDS 2.9 must not get one of 16 bytes or less.
+/// DDS 2.9 must not get one of 16 bytes or less. Hence 0004: the serialized key padded
+/// to 16 bytes (both pass).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn fastdds_sees_the_federate_leave() {
     const DOMAIN: u16 = 52;
