@@ -110,6 +110,10 @@ struct ExerciseArgs {
     /// [federation], which is what --spawn's federates read).
     #[arg(long, conflicts_with_all = ["fast", "spawn"])]
     ros2_keyless: bool,
+    /// Serve the exercise live to web browsers and WebLVC clients on this address
+    /// (e.g. 127.0.0.1:8088): the live view at http://ADDR/, WebLVC at ws://ADDR/weblvc.
+    #[arg(long, value_name = "ADDR", conflicts_with = "fast")]
+    weblvc: Option<String>,
 }
 
 #[derive(Args)]
@@ -174,6 +178,10 @@ enum BenchCommand {
     /// process: overruns, frame-time percentiles, samples/s delivered, latency, and
     /// pilot input to the first published state that reflects it.
     Federate(BenchFederateArgs),
+    /// The WebLVC gateway under load: N aircraft at the rate on DDS, the gateway as its own
+    /// process, M WebSocket clients: updates/s and latency per client (p50, p99),
+    /// gateway CPU; then the same with one client stalled.
+    Weblvc(BenchWeblvcArgs),
     /// The reader process of `bench federate` (started by it).
     #[command(hide = true)]
     FederateReader {
@@ -209,6 +217,30 @@ struct BenchFederateArgs {
     #[arg(long)]
     json: bool,
 }
+
+// ---- weblvc (issue 14) ----
+#[derive(Args)]
+struct BenchWeblvcArgs {
+    /// Aircraft published.
+    #[arg(long, default_value_t = 500)]
+    aircraft: usize,
+    /// WebSocket clients.
+    #[arg(long, default_value_t = 8)]
+    clients: usize,
+    /// Seconds per phase (all reading; one stalled).
+    #[arg(long, default_value_t = 30.0)]
+    seconds: f64,
+    /// Publishing rate, Hz.
+    #[arg(long, default_value_t = 60.0)]
+    rate_hz: f64,
+    /// DDS domain id.
+    #[arg(long, default_value_t = 97)]
+    domain: u16,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+// ---- end weblvc ----
 
 /// A flight condition on the command line.
 #[derive(Args, Clone)]
@@ -353,7 +385,33 @@ enum FederateCommand {
     /// --spawn` starts): made exactly as the exercise makes it (start, autopilot,
     /// runway), flown in real time like `federate aircraft`, its CSV written alongside.
     ExerciseAircraft(ExerciseAircraftArgs),
+    /// The WebLVC gateway: serves the federation to web browsers and WebLVC clients
+    /// (JSON over WebSocket at ws://HOST:PORT/weblvc) and the live view at
+    /// http://HOST:PORT/. Stops cleanly on SIGINT/SIGTERM.
+    Weblvc(WeblvcArgs),
 }
+
+// ---- weblvc (issue 14) ----
+#[derive(Args)]
+struct WeblvcArgs {
+    /// Address to listen on (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:8088")]
+    listen: String,
+    /// DDS domain id (default: env ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    domain: Option<u16>,
+    /// Most WebSocket clients at once.
+    #[arg(long, default_value_t = 32)]
+    max_clients: usize,
+    /// An origin allowed to open the WebSocket besides the page's own (e.g.
+    /// http://sim.lan:8088; * allows any). Repeatable.
+    #[arg(long = "allow-origin")]
+    allow_origin: Vec<String>,
+    /// Aircraft expected (sizes the DDS readers' history).
+    #[arg(long, default_value_t = 256)]
+    instances: usize,
+}
+// ---- end weblvc ----
 
 #[derive(Args)]
 struct ExerciseAircraftArgs {
@@ -547,6 +605,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(BenchCommand::Step(a)) => bench_step(a),
         Command::Performance { model, json } => performance(&model, json),
         Command::Bench(BenchCommand::Federate(a)) => bench_federate(a),
+        Command::Bench(BenchCommand::Weblvc(a)) => bench_weblvc(a),
         Command::Bench(BenchCommand::FederateReader {
             domain,
             aircraft,
@@ -562,6 +621,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Federate(FederateCommand::Atmosphere(a)) => federate_atmosphere(a),
         Command::Federate(FederateCommand::Aircraft(a)) => federate_aircraft(a),
         Command::Federate(FederateCommand::ExerciseAircraft(a)) => federate_exercise_aircraft(a),
+        Command::Federate(FederateCommand::Weblvc(a)) => federate_weblvc(a),
         Command::Replay(a) => replay_cmd(a),
         Command::Plot(a) => plot_cmd(a),
         Command::Record(a) => record_cmd(a),
@@ -608,6 +668,7 @@ fn exercise_cmd(a: ExerciseArgs, networks_given: bool) -> Result<ExitCode> {
     options.spawned = a.spawn;
     options.two_cores = !a.one_core;
     options.ros2_keyless = a.ros2_keyless;
+    options.weblvc = a.weblvc.clone();
     let shutdown = shutdown_flag()?;
     let supervisor = if a.spawn {
         let domain = match a.domain.or(spec.federation.domain) {
@@ -630,6 +691,13 @@ fn exercise_cmd(a: ExerciseArgs, networks_given: bool) -> Result<ExitCode> {
         None
     };
     let mut ex = Exercise::new(spec, options)?;
+    if let Some(url) = ex.weblvc_url() {
+        // ---- weblvc (issue 14) ----
+        println!(
+            "live view: {url} (WebLVC: ws://{}weblvc)",
+            url.trim_start_matches("http://")
+        );
+    }
     if let Some(s) = supervisor {
         ex.supervise(s);
     }
@@ -1332,6 +1400,122 @@ fn federate_atmosphere(a: AtmosphereArgs) -> Result<ExitCode> {
     println!("{}", serde_json::to_string(&summary)?);
     Ok(ExitCode::SUCCESS)
 }
+
+// ---- weblvc (issue 14) ----
+fn bench_weblvc(a: BenchWeblvcArgs) -> Result<ExitCode> {
+    aerofed::realtime::FramePeriod::from_hz(a.rate_hz).with_context(|| "--rate-hz")?;
+    anyhow::ensure!(
+        a.domain <= aerofed::dds::MAX_DOMAIN_ID,
+        "--domain {}: the largest domain id is {}",
+        a.domain,
+        aerofed::dds::MAX_DOMAIN_ID
+    );
+    let mut gw =
+        std::process::Command::new(std::env::current_exe().context("finding this executable")?);
+    gw.args([
+        "federate",
+        "weblvc",
+        "--listen",
+        "127.0.0.1:0",
+        "--domain",
+        &a.domain.to_string(),
+    ]);
+    gw.args([
+        "--max-clients",
+        &(a.clients + 4).to_string(),
+        "--instances",
+        &a.aircraft.max(1).to_string(),
+    ]);
+    let r = aerofed::bench::weblvc::run(a.aircraft, a.clients, a.rate_hz, a.seconds, a.domain, gw)
+        .map_err(anyhow::Error::msg)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "{} aircraft at {} Hz, {} WebSocket clients, {} s per phase",
+            r.aircraft, r.rate_hz, r.clients, r.seconds
+        );
+        for p in [&r.all_reading, &r.one_stalled] {
+            println!(
+                "  {}: published {:.0}/s, gateway CPU {:.2} cores, slowest client {:.0} updates/s, p99 median {:.1} ms, worst {:.1} ms",
+                p.phase,
+                p.published_per_s,
+                p.gateway_cpu_cores,
+                p.min_updates_per_s,
+                p.median_p99_ms,
+                p.worst_p99_ms
+            );
+            for c in &p.clients {
+                println!(
+                    "    client {}: {:.0} updates/s, latency p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms",
+                    c.client, c.updates_per_s, c.latency_p50_ms, c.latency_p99_ms, c.latency_max_ms
+                );
+            }
+        }
+        println!(
+            "  p99 with one client stalled: {:+.1} % (median over the others)",
+            r.p99_change_pct
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn federate_weblvc(a: WeblvcArgs) -> Result<ExitCode> {
+    use aerofed::dds::{MAX_DOMAIN_ID, domain_id_from_env};
+    use aerofed::weblvc::federate::{FederateOptions, run};
+    let domain = match a.domain {
+        Some(d) => d,
+        None => domain_id_from_env().context("reading ROS_DOMAIN_ID")?,
+    };
+    anyhow::ensure!(
+        domain <= MAX_DOMAIN_ID,
+        "--domain {domain}: the largest domain id is {MAX_DOMAIN_ID}"
+    );
+    anyhow::ensure!(
+        (1..=10_000).contains(&a.max_clients),
+        "--max-clients {}: must be 1-10000",
+        a.max_clients
+    );
+    anyhow::ensure!(
+        (1..=65_534).contains(&a.instances),
+        "--instances {}: must be 1-65534",
+        a.instances
+    );
+    for o in &a.allow_origin {
+        anyhow::ensure!(
+            o == "*" || o.starts_with("http://") || o.starts_with("https://"),
+            "--allow-origin {o:?}: must be an origin such as http://host:8088, or *"
+        );
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind(&a.listen))
+        .with_context(|| format!("--listen {}: cannot listen there", a.listen))?;
+    let addr = listener.local_addr()?;
+    println!(
+        "WebLVC gateway on DDS domain {domain}: live view http://{addr}/ , WebSocket ws://{addr}/weblvc"
+    );
+    let options = FederateOptions {
+        domain,
+        expected_entities: a.instances,
+        gateway: aerofed::weblvc::GatewayConfig {
+            max_clients: a.max_clients,
+            ..Default::default()
+        },
+        server: aerofed::weblvc::ServerConfig {
+            allow_origins: a.allow_origin,
+            ..Default::default()
+        },
+    };
+    let summary = rt.block_on(run(options, listener, shutdown_signal()))?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(ExitCode::SUCCESS)
+}
+// ---- end weblvc ----
 
 fn replay_cmd(a: ReplayArgs) -> Result<ExitCode> {
     use aerofed::record::replay::{ReplayOptions, replay_with};
