@@ -1131,7 +1131,7 @@ impl Exercise {
             for a in &aircraft {
                 g.update_aircraft(a.clone(), wall);
             }
-            for id in &gone {
+            for (id, _) in &gone {
                 g.remove_object(id);
             }
         }
