@@ -26,6 +26,9 @@
 //!                                         # (absent: the wall clock at start)
 //! origin = { lat = { value = 47.26, unit = "deg" }, lon = { value = 11.35, unit = "deg" },
 //!            alt = { value = 581, unit = "m" } }   # exercise origin (the map frame of ROS mirrors)
+//! ros2_keyless = false                    # true: the aircraft also publish and obey the keyless
+//!                                         # /fom_keyless/* mirrors for ROS 2 Humble nodes
+//!                                         # (crate::federation::keyless; absent: false)
 //!
 //! [atmosphere]                            # the atmosphere federate's config, inline
 //! # ... every field of launch-configs/atmosphere-example.toml ...
@@ -226,6 +229,9 @@ pub struct FederationSpec {
     pub start_time_unix_ns: Option<i64>,
     /// Exercise origin (the ROS `map` frame, the atmosphere's global sample by default).
     pub origin: Geodetic,
+    /// `ros2_keyless = true`: the aircraft federates also publish and obey the keyless
+    /// `/fom_keyless/*` mirrors for ROS 2 Humble nodes ([`crate::federation::keyless`]).
+    pub ros2_keyless: bool,
 }
 
 /// Where the atmosphere configuration came from.
@@ -632,6 +638,7 @@ struct RawFederation {
     duration: Option<Spanned<Quantity>>,
     start_time: Option<Spanned<toml::value::Datetime>>,
     origin: Spanned<RawPosition>,
+    ros2_keyless: Option<Spanned<toml::Value>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -1164,6 +1171,19 @@ impl Parser<'_> {
             lon_rad: self.lon(&o.lon, "federation.origin.lon")?,
             alt_m: self.alt(&o.alt, "federation.origin.alt")?,
         };
+        let ros2_keyless = match &r.ros2_keyless {
+            None => false,
+            Some(v) => match v.get_ref() {
+                toml::Value::Boolean(b) => *b,
+                other => {
+                    return Err(self.err(
+                        v,
+                        "federation.ros2_keyless",
+                        format!("must be true or false, not {other}"),
+                    ));
+                }
+            },
+        };
         Ok(FederationSpec {
             name: self.name(&r.name, "federation.name")?,
             domain,
@@ -1172,6 +1192,7 @@ impl Parser<'_> {
             duration_s,
             start_time_unix_ns,
             origin,
+            ros2_keyless,
         })
     }
 
