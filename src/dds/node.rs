@@ -131,7 +131,8 @@ impl Federation {
     /// Waits until the discovery of the peers already on the domain has settled, so
     /// that the first samples written after it reach them: a participant that joins
     /// last otherwise writes its first frames before its writers have matched the
-    /// readers of the peers (about a second against Fast DDS: 60 samples lost).
+    /// readers of the peers (reported against Fast DDS: about a second, 60 samples;
+    /// measured against Cyclone in `tests/multihost.rs`: 5 of the first 300).
     ///
     /// Returns when the count of remote readers known on the `/fom/*` and ROS topics has
     /// not changed for `quiet`, but not before `min` (one SPDP and SEDP exchange with
