@@ -91,6 +91,40 @@ fn start(net: &Network, host: usize, program: &Path, args: &[String], log: &Path
     ChildGuard(Some(child))
 }
 
+/// A Cyclone DDS reader of `/fom/aircraft` on host `host` (best effort, as the object
+/// model's stream readers), reporting every sample and dispose to `log` until `timeout_s`.
+fn cyclone_reader(
+    net: &Network,
+    host: usize,
+    domain: u16,
+    timeout_s: f64,
+    log: &Path,
+) -> ChildGuard {
+    start(
+        net,
+        host,
+        Path::new(&python()),
+        &[
+            repo()
+                .join("tests/peers/cyclone_peer.py")
+                .display()
+                .to_string(),
+            "sub".into(),
+            "Aircraft".into(),
+            "--idl-dir".into(),
+            repo().join("idl/aerofed_msgs/msg").display().to_string(),
+            "--domain".into(),
+            domain.to_string(),
+            "--topic".into(),
+            "rt/fom/aircraft".into(),
+            "--stay".into(),
+            "--timeout".into(),
+            format!("{timeout_s}"),
+        ],
+        log,
+    )
+}
+
 fn signal(child: &mut ChildGuard, sig: &str) {
     let pid = child.child().id().to_string();
     let _ = std::process::Command::new("kill")
@@ -312,31 +346,7 @@ fn federation_through_faults(prefix: &str, subnet: u8, domain: u16, o: Outage) {
     // Host 4 first: the Cyclone reader must not miss the start.
     let cyc_log = dir.join("cyclone.jsonl");
     let total_s = 40.0 + o.cut_s + if o.crash { 45.0 } else { 0.0 };
-    let mut cyclone = start(
-        &net,
-        4,
-        Path::new(&python()),
-        &[
-            repo()
-                .join("tests/peers/cyclone_peer.py")
-                .display()
-                .to_string(),
-            "sub".into(),
-            "Aircraft".into(),
-            "--idl-dir".into(),
-            repo().join("idl/aerofed_msgs/msg").display().to_string(),
-            "--domain".into(),
-            d.clone(),
-            "--topic".into(),
-            "rt/fom/aircraft".into(),
-            "--expect".into(),
-            "3".into(),
-            "--stay".into(),
-            "--timeout".into(),
-            format!("{}", total_s + 30.0),
-        ],
-        &cyc_log,
-    );
+    let mut cyclone = cyclone_reader(&net, 4, domain, total_s + 30.0, &cyc_log);
     let a1_log = dir.join("alpha.log");
     let a2_log = dir.join("bravo.log");
     let mut a1 = start(
@@ -842,29 +852,7 @@ fn a_late_federate_loses_no_sample_to_discovery() {
     let net = Network::new("afml", 1, 214).unwrap_or_else(|e| panic!("{e}"));
     let domain = 68u16;
     let cyc_log = dir.join("cyclone.jsonl");
-    let mut cyclone = start(
-        &net,
-        1,
-        Path::new(&python()),
-        &[
-            repo()
-                .join("tests/peers/cyclone_peer.py")
-                .display()
-                .to_string(),
-            "sub".into(),
-            "Aircraft".into(),
-            "--idl-dir".into(),
-            repo().join("idl/aerofed_msgs/msg").display().to_string(),
-            "--domain".into(),
-            domain.to_string(),
-            "--topic".into(),
-            "rt/fom/aircraft".into(),
-            "--stay".into(),
-            "--timeout".into(),
-            "40".into(),
-        ],
-        &cyc_log,
-    );
+    let mut cyclone = cyclone_reader(&net, 1, domain, 40.0, &cyc_log);
     // The reader is up and has announced itself before the federate starts.
     let deadline = Instant::now() + Duration::from_secs(60);
     while !std::fs::read_to_string(&cyc_log)
