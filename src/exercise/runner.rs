@@ -287,7 +287,6 @@ struct Tracked {
     removed: bool,
     overruns: u64,
     last: Option<FlightData>,
-    last_seen_ns: i64,
     /// An external aircraft: when its last `/fom/aircraft` sample arrived (exercise ns);
     /// `None` before the first.
     last_heard_ns: Option<i64>,
@@ -313,20 +312,18 @@ impl Tracked {
             removed: false,
             overruns: 0,
             last: None,
-            last_seen_ns: 0,
             last_heard_ns: None,
         }
     }
 
     /// Takes a flight-data record into the statistics (every frame).
-    fn observe(&mut self, fd: &FlightData, now_ns: i64) {
+    fn observe(&mut self, fd: &FlightData) {
         self.max_alt_m = self.max_alt_m.max(fd.alt_msl_m);
         self.min_alt_m = self.min_alt_m.min(fd.alt_msl_m);
         let nz = f64::from(fd.load_factor_g);
         self.max_nz_g = self.max_nz_g.max(nz);
         self.min_nz_g = self.min_nz_g.min(nz);
         self.last = Some(fd.clone());
-        self.last_seen_ns = now_ns;
     }
 
     /// A track sample (at the CSV rate).
@@ -1037,7 +1034,7 @@ impl Exercise {
             let fd = &r.flight_data;
             observations.push(AircraftObservation::from_flight_data(fd));
             if let Some(t) = self.tracked.get_mut(&id) {
-                t.observe(fd, now_ns);
+                t.observe(fd);
                 if let Some(row) = r.row.as_mut() {
                     row[0] = t_s;
                     t.sample(t_s, fd);
@@ -1169,7 +1166,7 @@ impl Exercise {
             if let Some(t) = self.tracked.get_mut(&fd.entity_id)
                 && t.external
             {
-                t.observe(&fd, now_ns);
+                t.observe(&fd);
                 if csv_now {
                     t.sample(t_s, &fd);
                 }

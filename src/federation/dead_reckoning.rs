@@ -257,7 +257,9 @@ pub fn dr_error(published: &Aircraft, current: &Aircraft) -> DrError {
     }
 }
 
-fn non_spatial_differs(a: &Aircraft, b: &Aircraft) -> bool {
+/// Whether a non-spatial attribute differs (the DIS rule publishes then, whatever the
+/// dead-reckoning error; the WebLVC gateway's server dead reckoning uses it too).
+pub(crate) fn non_spatial_differs(a: &Aircraft, b: &Aircraft) -> bool {
     a.entity_id != b.entity_id
         || a.entity_type != b.entity_type
         || a.marking != b.marking

@@ -1174,13 +1174,7 @@ impl Gateway {
 
 /// Whether server dead reckoning sends `now` given `last` (what the client has).
 fn dr_due(last: &Aircraft, now: &Aircraft, dr: ServerDr, since_ns: i64) -> bool {
-    if since_ns >= HEARTBEAT_NS
-        || last.is_frozen != now.is_frozen
-        || last.marking != now.marking
-        || last.force_id != now.force_id
-        || last.damage_state != now.damage_state
-        || last.entity_type != now.entity_type
-        || last.dead_reckoning_algorithm != now.dead_reckoning_algorithm
+    if since_ns >= HEARTBEAT_NS || crate::federation::dead_reckoning::non_spatial_differs(last, now)
     {
         return true;
     }
